@@ -1,0 +1,222 @@
+"""Global sparse K and M from a mesh: symbolic pattern, element colouring, numba kernels.
+
+How it works (no Python loop over elements or DOF pairs anywhere):
+
+1. The node-level sparsity pattern is ``B^T B`` of the cell-node incidence matrix B
+   (a scipy sparse product), with sorted column indices.
+2. It is expanded to the DOF level (3 DOFs a node) in a numba kernel; every node block
+   is a dense 3x3 block of the CSR rows (see ``fem.elements.kernels``).
+3. Cells are greedily coloured so that no two cells of one colour share a node; the
+   element kernel runs in parallel over the cells of each colour and adds every element
+   matrix directly into the preallocated CSR data.
+
+Compared with filling COO triplets (DESIGN.md's first plan), this needs only the final
+``nnz`` values: a hex20 element has 3600 triplets, so 2e5 hex20 cells would need ~17 GB
+of COO arrays (values and two index arrays, K and M) before the duplicate sum.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from numba import njit
+
+from fem.elements import hex8, hex8i, hex20
+from fem.elements.hex8i import assemble_hex8i
+from fem.elements.isoparametric import assemble_isoparametric
+from fem.elements.quadrature import gauss_legendre_hex
+from fem.errors import MeshError
+from fem.material import IsotropicMaterial
+from fem.mesh import Mesh
+
+SOLID_ELEMENTS = {"hex8": hex8, "hex8i": hex8i, "hex20": hex20}
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """Node-level CSR pattern (sorted) and its DOF-level expansion."""
+
+    node_indptr: np.ndarray
+    node_indices: np.ndarray
+    indptr: np.ndarray
+    indices: np.ndarray
+    n_dofs: int
+
+
+def node_pattern(cells: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted CSR pattern of the node adjacency (nodes sharing a cell)."""
+    n_cells, nen = cells.shape
+    incidence = sp.csr_matrix(
+        (np.ones(cells.size, dtype=np.float32), cells.ravel(), np.arange(0, cells.size + 1, nen)),
+        shape=(n_cells, n_nodes),
+    )
+    adjacency = (incidence.T @ incidence).tocsr()
+    adjacency.sort_indices()
+    return adjacency.indptr.astype(np.int64), adjacency.indices.astype(np.int64)
+
+
+@njit(cache=True)
+def _expand_pattern(node_indptr: np.ndarray, node_indices: np.ndarray, index_dtype_max: int):
+    n_nodes = node_indptr.shape[0] - 1
+    nnz = 9 * node_indptr[-1]
+    indptr = np.empty(3 * n_nodes + 1, dtype=np.int64)
+    indices = np.empty(nnz, dtype=np.int64)
+    indptr[0] = 0
+    for r in range(n_nodes):
+        p = node_indptr[r]
+        nr = node_indptr[r + 1] - p
+        for i in range(3):
+            start = 9 * p + 3 * i * nr
+            indptr[3 * r + i + 1] = start + 3 * nr
+            for k in range(nr):
+                c = node_indices[p + k]
+                for j in range(3):
+                    indices[start + 3 * k + j] = 3 * c + j
+    return indptr, indices
+
+
+def build_pattern(cells: np.ndarray, n_nodes: int) -> Pattern:
+    """Node and DOF CSR patterns for 3 DOFs a node."""
+    node_indptr, node_indices = node_pattern(cells, n_nodes)
+    indptr, indices = _expand_pattern(node_indptr, node_indices, np.iinfo(np.int32).max)
+    if indices.size < np.iinfo(np.int32).max:
+        indptr = indptr.astype(np.int32)
+        indices = indices.astype(np.int32)
+    return Pattern(node_indptr, node_indices, indptr, indices, 3 * n_nodes)
+
+
+@njit(cache=True)
+def _greedy_colors(cells: np.ndarray, n_nodes: int):
+    n_cells, nen = cells.shape
+    # node -> cells CSR
+    count = np.zeros(n_nodes + 1, dtype=np.int64)
+    for e in range(n_cells):
+        for a in range(nen):
+            count[cells[e, a] + 1] += 1
+    for i in range(n_nodes):
+        count[i + 1] += count[i]
+    fill = count[:-1].copy()
+    node_cells = np.empty(count[-1], dtype=np.int64)
+    for e in range(n_cells):
+        for a in range(nen):
+            v = cells[e, a]
+            node_cells[fill[v]] = e
+            fill[v] += 1
+    color = -np.ones(n_cells, dtype=np.int64)
+    stamp = -np.ones(256, dtype=np.int64)
+    n_colors = 0
+    for e in range(n_cells):
+        for a in range(nen):
+            v = cells[e, a]
+            for t in range(count[v], count[v + 1]):
+                c = color[node_cells[t]]
+                if c >= 0:
+                    stamp[c] = e
+        c = 0
+        while stamp[c] == e:
+            c += 1
+        color[e] = c
+        n_colors = max(n_colors, c + 1)
+    order = np.argsort(color, kind="mergesort")
+    ptr = np.zeros(n_colors + 1, dtype=np.int64)
+    for e in range(n_cells):
+        ptr[color[e] + 1] += 1
+    for c in range(n_colors):
+        ptr[c + 1] += ptr[c]
+    return ptr, order
+
+
+def color_cells(cells: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Greedy colouring: ``(color_ptr, cells_by_color)``; one colour shares no node."""
+    return _greedy_colors(np.ascontiguousarray(cells, dtype=np.int64), n_nodes)
+
+
+def material_arrays(
+    materials: Sequence[IsotropicMaterial],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lame = np.array([m.lame for m in materials], dtype=float).reshape(-1, 2)
+    rho = np.array([m.density for m in materials], dtype=float)
+    return np.ascontiguousarray(lame[:, 0]), np.ascontiguousarray(lame[:, 1]), rho
+
+
+def _reference_data(module, order: int):
+    xi, w = gauss_legendre_hex(order)
+    n, dn = module.shape_functions(xi)
+    return xi, np.ascontiguousarray(n), np.ascontiguousarray(dn), w
+
+
+def assemble(
+    mesh: Mesh,
+    element: str,
+    materials: Sequence[IsotropicMaterial],
+    material_id: np.ndarray | None = None,
+    lumped: bool = False,
+    reduced: bool = False,
+    pattern: Pattern | None = None,
+) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """Assemble the global stiffness K and mass M (CSR, 3 DOFs a node, node-major).
+
+    ``materials[material_id[e]]`` is cell e's material (default: all cells material 0).
+    ``lumped`` gives an HRZ-lumped diagonal mass; ``reduced`` selects 2x2x2 stiffness
+    integration for hex20. Raises MeshError naming cells with a non-positive Jacobian.
+    """
+    if element not in SOLID_ELEMENTS:
+        raise ValueError(
+            f"unknown solid element {element!r}; expected one of {sorted(SOLID_ELEMENTS)}"
+        )
+    module = SOLID_ELEMENTS[element]
+    if mesh.cell_type != module.CELL_TYPE:
+        raise MeshError(
+            f"mesh cells are {mesh.cell_type!r} but element {element!r} needs {module.CELL_TYPE!r}."
+        )
+    cells = np.ascontiguousarray(mesh.cells, dtype=np.int64)
+    points = np.ascontiguousarray(mesh.points, dtype=float)
+    n_cells = cells.shape[0]
+    mat = (
+        np.zeros(n_cells, dtype=np.int64)
+        if material_id is None
+        else np.ascontiguousarray(material_id, dtype=np.int64)
+    )
+    lam, mu, rho = material_arrays(materials)
+    pattern = pattern or build_pattern(cells, mesh.n_nodes)
+    color_ptr, color_elems = color_cells(cells, mesh.n_nodes)
+    kdata = np.zeros(pattern.indices.size)
+    mdata = np.zeros(pattern.indices.size)
+    min_det = np.empty(n_cells)
+    if element == "hex8i":
+        xi, n, dn, w = _reference_data(hex8, hex8i.STIFFNESS_ORDER)
+        _, dn0 = hex8.shape_functions(np.zeros((1, 3)))
+        assemble_hex8i(
+            points, cells, color_ptr, color_elems, mat, lam, mu, rho,
+            np.ascontiguousarray(xi), n, dn, w, np.ascontiguousarray(dn0[0]), lumped,
+            pattern.node_indptr, pattern.node_indices, kdata, mdata, min_det,
+        )  # fmt: skip
+    else:
+        k_order = (
+            module.REDUCED_STIFFNESS_ORDER
+            if (reduced and element == "hex20")
+            else (module.STIFFNESS_ORDER)
+        )
+        _, _, k_dn, k_w = _reference_data(module, k_order)
+        _, m_n, m_dn, m_w = _reference_data(module, module.MASS_ORDER)
+        assemble_isoparametric(
+            points, cells, color_ptr, color_elems, mat, lam, mu, rho,
+            k_dn, k_w, m_n, m_dn, m_w, lumped,
+            pattern.node_indptr, pattern.node_indices, kdata, mdata, min_det,
+        )  # fmt: skip
+    bad = np.flatnonzero(~(min_det > 0.0))
+    if bad.size:
+        shown = ", ".join(str(i) for i in bad[:10]) + (" ..." if bad.size > 10 else "")
+        raise MeshError(
+            f"{bad.size} cell(s) have a non-positive Jacobian (inverted or degenerate), "
+            f"cell ids {shown}; fix the node order or the geometry of those cells."
+        )
+    shape = (pattern.n_dofs, pattern.n_dofs)
+    K = sp.csr_matrix((kdata, pattern.indices, pattern.indptr), shape=shape)
+    M = sp.csr_matrix((mdata, pattern.indices, pattern.indptr), shape=shape)
+    if lumped:
+        M = sp.csr_matrix(sp.diags(M.diagonal()))
+    return K, M

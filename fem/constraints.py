@@ -1,0 +1,170 @@
+"""Constraints as one transformation u_full = T q.
+
+The full DOF vector holds 3 DOFs per mesh node (node-major) followed by 6 DOFs
+(ux, uy, uz, rx, ry, rz) per reference node (point masses). ``T`` maps the
+independent DOFs ``q`` to all of them:
+
+- fixed DOFs have an empty row (their value is zero: relative motion to the base);
+- ``distributing`` coupling (RBE3-like): the reference node's 6 DOFs are the weighted
+  least-squares rigid motion of the coupled nodes, rows ``G`` on the node DOFs;
+- ``rigid`` coupling (RBE2-like): the coupled nodes follow the reference node,
+  u_i = u_ref + theta x (x_i - x_ref), rows on the reference DOFs.
+
+Reduced matrices are ``T^T A T``; a point mass on the reference node then contributes
+``G^T M_ref G`` (distributing) exactly as DESIGN.md asks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from fem.errors import ModelError
+
+
+def skew(r: np.ndarray) -> np.ndarray:
+    """Cross-product matrices [r]_x for r of shape (..., 3): [r]_x v = r x v."""
+    r = np.asarray(r, dtype=float)
+    s = np.zeros(r.shape[:-1] + (3, 3))
+    s[..., 0, 1], s[..., 0, 2] = -r[..., 2], r[..., 1]
+    s[..., 1, 0], s[..., 1, 2] = r[..., 2], -r[..., 0]
+    s[..., 2, 0], s[..., 2, 1] = -r[..., 1], r[..., 0]
+    return s
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """A reference node tied to mesh nodes."""
+
+    reference: int  # index among reference nodes
+    position: np.ndarray  # (3,) reference point, m
+    nodes: np.ndarray  # coupled mesh node ids
+    kind: str  # "distributing" | "rigid"
+    weights: np.ndarray | None = None  # distributing weights (default uniform)
+
+
+def distributing_map(points: np.ndarray, reference: np.ndarray, weights=None) -> np.ndarray:
+    """The 6 x 3n matrix G: reference (u, theta) = G @ u_coupled (node-major DOFs).
+
+    translation = weighted mean + theta x (x_ref - c);  theta = A^-1 sum w_i r_i x u_i,
+    A = sum w_i (|r_i|^2 I - r_i r_i^T), r_i = x_i - c, c the weighted centroid.
+    Raises ModelError when A is singular (coupled nodes collinear or a single node).
+    """
+    n = points.shape[0]
+    w = np.full(n, 1.0 / n) if weights is None else np.asarray(weights, float) / np.sum(weights)
+    c = w @ points
+    r = points - c
+    rr = np.einsum("ni,ni->n", r, r)
+    A = np.einsum("n,nij->ij", w, rr[:, None, None] * np.eye(3) - r[:, :, None] * r[:, None, :])
+    eig = np.linalg.eigvalsh(A)
+    if n < 3 or eig[0] <= 1e-10 * max(eig[-1], np.finfo(float).tiny):
+        raise ModelError(
+            f"the pinball couples {n} node(s) that are collinear or coincident, so the "
+            "reference rotation is undefined; enlarge point_mass.pinball_radius."
+        )
+    g_theta = np.linalg.solve(A, (w[:, None, None] * skew(r)).transpose(1, 0, 2).reshape(3, 3 * n))
+    d = np.asarray(reference, float) - c
+    g_u = np.kron(w[None, :], np.eye(3)) - skew(d) @ g_theta
+    return np.vstack([g_u, g_theta])
+
+
+def rigid_map(points: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """The 3n x 6 matrix R: u_coupled = R @ (u_ref, theta_ref), u_i = u_ref - [r_i]_x theta."""
+    r = points - np.asarray(reference, float)
+    n = points.shape[0]
+    R = np.zeros((n, 3, 6))
+    R[:, :, :3] = np.eye(3)
+    R[:, :, 3:] = -skew(r)
+    if n < 3 or np.linalg.matrix_rank(R.reshape(3 * n, 6), tol=1e-10 * np.abs(r).max()) < 6:
+        raise ModelError(
+            f"the rigid pinball couples {n} node(s) that are collinear or coincident, so the "
+            "reference rotation is undefined; enlarge point_mass.pinball_radius."
+        )
+    return R.reshape(3 * n, 6)
+
+
+@dataclass(frozen=True)
+class Reduction:
+    """u_full = T @ q; ``T`` is (n_full, n_red) CSR."""
+
+    T: sp.csr_matrix
+    n_nodes: int
+    n_reference: int
+
+    @property
+    def n_full(self) -> int:
+        return self.T.shape[0]
+
+    @property
+    def n_reduced(self) -> int:
+        return self.T.shape[1]
+
+    def reduce(self, A: sp.spmatrix) -> sp.csr_matrix:
+        """T^T A T for a full-space matrix (symmetric in, symmetric out)."""
+        Tt = self.T.T.tocsr()
+        return (Tt @ sp.csr_matrix(A) @ self.T).tocsr()
+
+    def reduce_vector(self, f: np.ndarray) -> np.ndarray:
+        return self.T.T @ f
+
+    def expand(self, q: np.ndarray) -> np.ndarray:
+        return self.T @ q
+
+
+def build_reduction(
+    points: np.ndarray,
+    fixed_dofs: np.ndarray,
+    couplings: Sequence[Coupling] = (),
+    n_reference: int = 0,
+) -> Reduction:
+    """Assemble T for fixed DOFs and point-mass couplings (see module docstring)."""
+    n_nodes = points.shape[0]
+    n_full = 3 * n_nodes + 6 * n_reference
+    fixed = np.zeros(n_full, dtype=bool)
+    fixed[np.asarray(fixed_dofs, dtype=np.int64)] = True
+    dependent = np.zeros(n_full, dtype=bool)
+    # reference nodes without any coupling are free (a lone mass: caught later as a mechanism)
+    extra_rows, extra_cols, extra_vals = [], [], []  # in full-DOF column numbering for now
+    for cp in couplings:
+        node_dofs = (3 * cp.nodes[:, None] + np.arange(3)).ravel()
+        ref_dofs = 3 * n_nodes + 6 * cp.reference + np.arange(6)
+        if cp.kind == "distributing":
+            G = distributing_map(points[cp.nodes], cp.position, cp.weights)
+            dependent[ref_dofs] = True
+            rows, cols = np.meshgrid(ref_dofs, node_dofs, indexing="ij")
+            extra_rows.append(rows.ravel())
+            extra_cols.append(cols.ravel())
+            extra_vals.append(G.ravel())
+        elif cp.kind == "rigid":
+            if fixed[node_dofs].any():
+                raise ModelError(
+                    "the rigid pinball catches fixed nodes, which would clamp the point mass; "
+                    "reduce point_mass.pinball_radius or use coupling: distributing."
+                )
+            R = rigid_map(points[cp.nodes], cp.position)
+            dependent[node_dofs] = True
+            rows, cols = np.meshgrid(node_dofs, ref_dofs, indexing="ij")
+            extra_rows.append(rows.ravel())
+            extra_cols.append(cols.ravel())
+            extra_vals.append(R.ravel())
+        else:
+            raise ValueError(f"unknown coupling kind {cp.kind!r}")
+    independent = ~fixed & ~dependent
+    col_of = -np.ones(n_full, dtype=np.int64)
+    col_of[independent] = np.arange(int(independent.sum()))
+    rows = [np.flatnonzero(independent)]
+    cols = [col_of[independent]]
+    vals = [np.ones(rows[0].size)]
+    for r, c, v in zip(extra_rows, extra_cols, extra_vals, strict=True):
+        keep = (col_of[c] >= 0) & (v != 0.0)
+        rows.append(r[keep])
+        cols.append(col_of[c[keep]])
+        vals.append(v[keep])
+    T = sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(n_full, int(independent.sum())),
+    )
+    return Reduction(T, n_nodes, n_reference)

@@ -1,0 +1,1 @@
+"""Element formulations: each module has its node diagram, shape functions and kernel."""

@@ -1,0 +1,102 @@
+"""hex8i: trilinear hexahedron with incompatible (bubble) modes, Wilson–Taylor QM6.
+
+Same nodes and node order as hex8 (see ``fem.elements.hex8``). The displacement is
+enriched inside each element with three quadratic bubbles per direction,
+
+    u = sum_a N_a u_a + sum_k P_k alpha_k,   P_k = 1 - xi_k^2   (k = xi, eta, zeta),
+
+nine internal DOFs ``alpha`` that are condensed out element by element:
+
+    K_e = K_uu - K_ua K_aa^-1 K_au.
+
+Taylor's correction evaluates the bubble gradients with the centre Jacobian J0 and
+scales them by det J0 / det J, so that their integral over any element vanishes and
+the element passes the patch test on distorted meshes. The bubbles represent the
+linear bending strain that plain hex8 cannot, so one element through the thickness
+bends correctly. Mass uses the compatible part only; 2x2x2 Gauss throughout.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from fem.elements.hex8 import REFERENCE_NODES, shape_functions
+from fem.elements.kernels import (
+    add_isotropic_stiffness,
+    hrz_lump,
+    jacobian_inverse,
+    physical_gradients,
+    scatter_element,
+    symmetrize_upper,
+)
+
+CELL_TYPE = "hexahedron"
+N_NODES = 8
+STIFFNESS_ORDER = 2
+MASS_ORDER = 2
+
+__all__ = ["CELL_TYPE", "N_NODES", "REFERENCE_NODES", "shape_functions", "assemble_hex8i"]
+
+
+@njit(parallel=True, cache=True)
+def assemble_hex8i(
+    points: np.ndarray,
+    cells: np.ndarray,
+    color_ptr: np.ndarray,
+    color_elems: np.ndarray,
+    mat_id: np.ndarray,
+    lam: np.ndarray,
+    mu: np.ndarray,
+    rho: np.ndarray,
+    xi_q: np.ndarray,
+    n_q: np.ndarray,
+    dn_q: np.ndarray,
+    w_q: np.ndarray,
+    dn_centre: np.ndarray,
+    lumped: bool,
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    kdata: np.ndarray,
+    mdata: np.ndarray,
+    min_det: np.ndarray,
+) -> None:
+    """Add the condensed hex8i K and the hex8 M of every cell into the CSR data."""
+    for c in range(color_ptr.shape[0] - 1):
+        for t in prange(color_ptr[c], color_ptr[c + 1]):
+            e = color_elems[t]
+            nodes = cells[e]
+            xe = np.empty((8, 3))
+            for a in range(8):
+                for i in range(3):
+                    xe[a, i] = points[nodes[a], i]
+            m = mat_id[e]
+            jinv = np.empty((3, 3))
+            jinv0 = np.empty((3, 3))
+            det0 = jacobian_inverse(dn_centre, xe, jinv0)
+            k33 = np.zeros((33, 33))
+            ms = np.zeros((8, 8))
+            grad = np.empty((3, 11))
+            dmin = det0
+            for q in range(w_q.shape[0]):
+                det = jacobian_inverse(dn_q[q], xe, jinv)
+                dmin = min(dmin, det)
+                physical_gradients(jinv, dn_q[q], grad, 0)
+                scale = det0 / det if det != 0.0 else 0.0
+                for k in range(3):
+                    dp = -2.0 * xi_q[q, k] * scale
+                    for j in range(3):
+                        grad[j, 8 + k] = jinv0[j, k] * dp
+                add_isotropic_stiffness(k33, grad, lam[m], mu[m], w_q[q] * det)
+                f = w_q[q] * det * rho[m]
+                for a in range(8):
+                    for b in range(8):
+                        ms[a, b] += f * n_q[q, a] * n_q[q, b]
+            symmetrize_upper(k33)
+            kua = np.ascontiguousarray(k33[:24, 24:])
+            kaa = np.ascontiguousarray(k33[24:, 24:])
+            ke = np.ascontiguousarray(k33[:24, :24]) - kua @ np.linalg.solve(kaa, kua.T.copy())
+            if lumped:
+                hrz_lump(ms)
+            min_det[e] = dmin
+            scatter_element(nodes, ke, ms, indptr, indices, kdata, mdata)

@@ -1,0 +1,164 @@
+"""Numba building blocks shared by the solid element kernels.
+
+Conventions: an element with ``n`` nodes has local DOFs ordered node-major
+(``3 * a + i`` for node ``a``, direction ``i``). Global DOFs are ``3 * node + i``.
+Global matrices use the DOF-level CSR layout derived from a node-level pattern
+(see ``fem.assembly``): the node block (r, c) with c the k-th entry of node row r
+(``p_r = indptr[r]``, ``n_r = indptr[r+1] - p_r``) stores DOF entry (3r+i, 3c+j) at
+``9 p_r + 3 i n_r + 3 k + j``. Kernels add into that data array directly, so no COO
+triplets (3600 per hex20 element) are ever materialised.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def jacobian_inverse(dn_ref: np.ndarray, xe: np.ndarray, jinv: np.ndarray) -> float:
+    """Fill ``jinv`` with the inverse Jacobian and return det J.
+
+    ``dn_ref`` is (3, n) reference derivatives, ``xe`` (n, 3) node coordinates;
+    ``J[i, j] = d x_j / d xi_i``.
+    """
+    j00 = j01 = j02 = j10 = j11 = j12 = j20 = j21 = j22 = 0.0
+    for a in range(xe.shape[0]):
+        d0, d1, d2 = dn_ref[0, a], dn_ref[1, a], dn_ref[2, a]
+        x0, x1, x2 = xe[a, 0], xe[a, 1], xe[a, 2]
+        j00 += d0 * x0
+        j01 += d0 * x1
+        j02 += d0 * x2
+        j10 += d1 * x0
+        j11 += d1 * x1
+        j12 += d1 * x2
+        j20 += d2 * x0
+        j21 += d2 * x1
+        j22 += d2 * x2
+    c00 = j11 * j22 - j12 * j21
+    c01 = j02 * j21 - j01 * j22
+    c02 = j01 * j12 - j02 * j11
+    det = j00 * c00 + j10 * c01 + j20 * c02
+    inv = 1.0 / det if det != 0.0 else 0.0
+    jinv[0, 0] = c00 * inv
+    jinv[0, 1] = c01 * inv
+    jinv[0, 2] = c02 * inv
+    jinv[1, 0] = (j12 * j20 - j10 * j22) * inv
+    jinv[1, 1] = (j00 * j22 - j02 * j20) * inv
+    jinv[1, 2] = (j02 * j10 - j00 * j12) * inv
+    jinv[2, 0] = (j10 * j21 - j11 * j20) * inv
+    jinv[2, 1] = (j01 * j20 - j00 * j21) * inv
+    jinv[2, 2] = (j00 * j11 - j01 * j10) * inv
+    return det
+
+
+@njit(cache=True, inline="always")
+def physical_gradients(jinv: np.ndarray, dn_ref: np.ndarray, grad: np.ndarray, col0: int) -> None:
+    """``grad[:, col0 + a] = J^-1 dN_a/dxi`` for every node a of ``dn_ref``."""
+    for a in range(dn_ref.shape[1]):
+        for j in range(3):
+            grad[j, col0 + a] = (
+                jinv[j, 0] * dn_ref[0, a] + jinv[j, 1] * dn_ref[1, a] + jinv[j, 2] * dn_ref[2, a]
+            )
+
+
+@njit(cache=True, inline="always")
+def add_isotropic_stiffness(ke: np.ndarray, grad: np.ndarray, lam: float, mu: float, wdet: float):
+    """Add the upper triangle of w detJ * B^T D B for an isotropic material.
+
+    In index form, for scalar functions a, b with gradients g_a, g_b:
+    K_(ai)(bj) = lam g_ai g_bj + mu g_aj g_bi + mu delta_ij (g_a . g_b).
+    """
+    n = grad.shape[1]
+    for a in range(n):
+        ga0, ga1, ga2 = grad[0, a], grad[1, a], grad[2, a]
+        for b in range(a, n):
+            gb0, gb1, gb2 = grad[0, b], grad[1, b], grad[2, b]
+            dot = mu * (ga0 * gb0 + ga1 * gb1 + ga2 * gb2)
+            ga = (ga0, ga1, ga2)
+            gb = (gb0, gb1, gb2)
+            for i in range(3):
+                for j in range(3):
+                    v = lam * ga[i] * gb[j] + mu * ga[j] * gb[i]
+                    if i == j:
+                        v += dot
+                    ke[3 * a + i, 3 * b + j] += wdet * v
+
+
+@njit(cache=True, inline="always")
+def symmetrize_upper(ke: np.ndarray) -> None:
+    """Copy the node-block upper triangle to the lower one."""
+    n = ke.shape[0] // 3
+    for a in range(n):
+        for b in range(a + 1, n):
+            for i in range(3):
+                for j in range(3):
+                    ke[3 * b + j, 3 * a + i] = ke[3 * a + i, 3 * b + j]
+        for i in range(3):
+            for j in range(i + 1, 3):
+                ke[3 * a + j, 3 * a + i] = ke[3 * a + i, 3 * a + j]
+
+
+@njit(cache=True, inline="always")
+def hrz_lump(ms: np.ndarray) -> None:
+    """Hinton–Rock–Zienkiewicz lumping of a scalar element mass matrix, in place.
+
+    Diagonal entries are scaled to preserve the element mass; stays positive for
+    quadratic elements where row sums would give negative corner masses.
+    """
+    n = ms.shape[0]
+    total = 0.0
+    diag = 0.0
+    for a in range(n):
+        diag += ms[a, a]
+        for b in range(n):
+            total += ms[a, b]
+    scale = total / diag
+    for a in range(n):
+        d = ms[a, a] * scale
+        for b in range(n):
+            ms[a, b] = 0.0
+        ms[a, a] = d
+
+
+@njit(cache=True, inline="always")
+def find_column(indices: np.ndarray, start: int, stop: int, col: int) -> int:
+    """Offset k of ``col`` in the sorted slice ``indices[start:stop]`` (binary search)."""
+    lo, hi = start, stop - 1
+    while lo <= hi:
+        mid = (lo + hi) >> 1
+        v = indices[mid]
+        if v < col:
+            lo = mid + 1
+        elif v > col:
+            hi = mid - 1
+        else:
+            return mid - start
+    return -1
+
+
+@njit(cache=True, inline="always")
+def scatter_element(
+    nodes: np.ndarray,
+    ke: np.ndarray,
+    ms: np.ndarray,
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    kdata: np.ndarray,
+    mdata: np.ndarray,
+) -> None:
+    """Add an element stiffness (3n x 3n) and scalar mass (n x n) into global CSR data."""
+    n = nodes.shape[0]
+    for a in range(n):
+        r = nodes[a]
+        p = indptr[r]
+        nr = indptr[r + 1] - p
+        base = 9 * p
+        for b in range(n):
+            k = find_column(indices, p, p + nr, nodes[b])
+            m = ms[a, b]
+            for i in range(3):
+                row = base + 3 * i * nr + 3 * k
+                for j in range(3):
+                    kdata[row + j] += ke[3 * a + i, 3 * b + j]
+                mdata[row + i] += m

@@ -1,0 +1,188 @@
+"""The sensor model: mesh + materials + point mass + supports -> reduced K, M and readouts.
+
+Everything downstream (static, modal, harmonic, sensor post-processing) works on the
+``Model``: reduced matrices, the influence vectors of base excitation, and sparse
+readout rows that turn a reduced displacement vector into the quantities the sensor
+designer asks for (tip deflection, gyroscope rotation).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from fem.assembly import assemble
+from fem.constraints import Coupling, Reduction, build_reduction, distributing_map
+from fem.errors import CaseError, ModelError
+from fem.material import IsotropicMaterial
+from fem.mesh import Mesh
+from fem.mesh.quality import cell_volumes
+from fem.mesh.structured import boundary_nodes, sensor_mesh
+
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class PointMassModel:
+    mass: float
+    inertia: np.ndarray  # (3,) about the mass point, kg m^2
+    position: np.ndarray  # (3,)
+    coupled_nodes: np.ndarray
+    coupling: str
+
+
+@dataclass(frozen=True)
+class Model:
+    """A constrained, assembled model ready for solving (all SI)."""
+
+    mesh: Mesh
+    element: str
+    K: sp.csr_matrix  # reduced stiffness
+    M: sp.csr_matrix  # reduced mass
+    reduction: Reduction
+    influence: np.ndarray  # (n_reduced, 3): T^T M_full r_d for unit translations d = x, y, z
+    total_mass: float
+    part_masses: dict[str, float]
+    point_mass: PointMassModel | None
+    readouts: dict[str, sp.csr_matrix] = field(default_factory=dict)  # name -> (1, n_red)
+
+    @property
+    def n_dofs(self) -> int:
+        return int(self.reduction.n_reduced)
+
+    def node_displacements(self, q: np.ndarray) -> np.ndarray:
+        """(n_nodes, 3[, m]) mesh displacements from reduced DOFs ``q`` (n_red[, m])."""
+        full = self.reduction.expand(q)
+        n = self.mesh.n_nodes
+        return full[: 3 * n].reshape((n, 3) + full.shape[1:])
+
+    def read(self, name: str, q: np.ndarray) -> np.ndarray:
+        """Apply readout ``name`` to reduced vectors ``q`` (n_red,) or (n_red, m)."""
+        out = self.readouts[name] @ q
+        return out[0] if out.ndim else out
+
+
+def _dof_selector(dofs: np.ndarray, weights: np.ndarray, n_full: int) -> sp.csr_matrix:
+    return sp.csr_matrix((weights, (np.zeros(dofs.size, dtype=int), dofs)), shape=(1, n_full))
+
+
+def pinball_nodes(mesh: Mesh, candidates: np.ndarray, position: np.ndarray, radius: float):
+    """Candidate nodes within ``radius`` of ``position``."""
+    d = np.linalg.norm(mesh.points[candidates] - position, axis=1)
+    return candidates[d <= radius * (1 + 1e-9)]
+
+
+def coupling_candidates(mesh: Mesh, surface: str) -> np.ndarray:
+    """Strip nodes a point mass may couple to: its top face, bottom face, or whole surface."""
+    if surface == "top":
+        return mesh.node_sets["strip_top"]
+    if surface == "bottom":
+        return mesh.node_sets["strip_bottom"]
+    return np.intersect1d(boundary_nodes(mesh), mesh.node_sets["strip_all"])
+
+
+def build_mesh(case) -> Mesh:
+    """The structured strip (+ base) mesh the case asks for."""
+    geo = case.geometry
+    s = geo.cantilever
+    base = None if geo.base is None else (geo.base.length, geo.base.width, geo.base.height)
+    spec = case.mesh
+    cell = "hex20" if spec.element == "hex20" else "hex8"
+    return sensor_mesh(
+        s.length, s.width, s.thickness, base, cell, spec.size,
+        thickness_layers=spec.thickness_layers, size_x=spec.size_x, size_y=spec.size_y,
+        base_size=spec.base_size,
+    )  # fmt: skip
+
+
+def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
+    """Assemble and constrain the sensor model described by ``case``."""
+    mesh = mesh if mesh is not None else build_mesh(case)
+    element = case.mesh.element
+    mats = [
+        IsotropicMaterial(m.youngs_modulus, m.poisson_ratio, m.density)
+        for m in (case.material, case.base_material)
+    ]
+    material_id = np.zeros(mesh.n_cells, dtype=np.int64)
+    if "base" in mesh.cell_sets:
+        material_id[mesh.cell_sets["base"]] = 1
+    K, M = assemble(mesh, element, mats, material_id, lumped=lumped)
+    n_nodes = mesh.n_nodes
+
+    pm = None
+    couplings = []
+    n_ref = 0
+    m_ref = np.zeros(0)
+    if case.point_mass is not None:
+        p = case.point_mass
+        pos = np.asarray(p.position, float)
+        nodes = pinball_nodes(mesh, coupling_candidates(mesh, p.surface), pos, p.pinball_radius)
+        if nodes.size == 0:
+            raise CaseError(
+                "point_mass.pinball_radius",
+                f"the pinball of radius {p.pinball_radius * 1e3:g} mm around "
+                f"{tuple(round(v * 1e3, 4) for v in pos)} mm catches no node of the strip's "
+                f"{p.surface} face; enlarge the radius or move point_mass.position.",
+            )
+        inertia = np.zeros(3) if p.inertia is None else np.asarray(p.inertia, float)
+        pm = PointMassModel(p.mass, inertia, pos, nodes, p.coupling)
+        couplings.append(Coupling(0, pos, nodes, p.coupling))
+        n_ref = 1
+        m_ref = np.concatenate([np.full(3, p.mass), inertia])
+
+    fixed_nodes = mesh.node_sets["fixed"]
+    fixed_dofs = (3 * fixed_nodes[:, None] + np.arange(3)).ravel()
+    try:
+        reduction = build_reduction(mesh.points, fixed_dofs, couplings, n_ref)
+    except ModelError as exc:
+        raise CaseError("point_mass.pinball_radius", str(exc)) from None
+    n_full = reduction.n_full
+    K_full = sp.block_diag([K, sp.csr_matrix((6 * n_ref, 6 * n_ref))], format="csr")
+    M_full = sp.block_diag([M, sp.diags(m_ref)], format="csr") if n_ref else M
+    Kr = reduction.reduce(K_full)
+    Mr = reduction.reduce(M_full)
+
+    rigid = np.zeros((n_full, 3))
+    for d in range(3):
+        rigid[d : 3 * n_nodes : 3, d] = 1.0
+        if n_ref:
+            rigid[3 * n_nodes + d, d] = 1.0
+    Mr_full = M_full @ rigid
+    influence = reduction.reduce_vector(Mr_full)
+    total_mass = float(rigid[:, 2] @ Mr_full[:, 2])
+    volumes = cell_volumes(mesh)
+    part_masses = {
+        name: float(mats[i].density * volumes[mesh.cell_sets[name]].sum())
+        for i, name in enumerate(("strip", "base"))
+        if name in mesh.cell_sets
+    }
+    if pm is not None:
+        part_masses["point_mass"] = pm.mass
+
+    T = reduction.T
+    readouts: dict[str, sp.csr_matrix] = {}
+    tip = mesh.node_sets.get("tip_centre", np.zeros(0, dtype=np.int64))
+    if tip.size:
+        for ax, d in AXES.items():
+            readouts[f"tip_u{ax}"] = (
+                _dof_selector(3 * tip[:1] + d, np.ones(1), n_full) @ T
+            ).tocsr()
+    if pm is not None:
+        for ax, d in AXES.items():
+            sel = _dof_selector(np.array([3 * n_nodes + 3 + d]), np.ones(1), n_full)
+            readouts[f"gyro_r{ax}"] = (sel @ T).tocsr()
+            sel = _dof_selector(np.array([3 * n_nodes + d]), np.ones(1), n_full)
+            readouts[f"gyro_u{ax}"] = (sel @ T).tocsr()
+    else:
+        face = mesh.node_sets["tip"]
+        G = distributing_map(mesh.points[face], mesh.points[face].mean(axis=0))
+        dofs = (3 * face[:, None] + np.arange(3)).ravel()
+        for ax, d in AXES.items():
+            readouts[f"gyro_r{ax}"] = (_dof_selector(dofs, G[3 + d], n_full) @ T).tocsr()
+            readouts[f"gyro_u{ax}"] = (_dof_selector(dofs, G[d], n_full) @ T).tocsr()
+    return Model(
+        mesh=mesh, element=element, K=Kr, M=Mr, reduction=reduction, influence=influence,
+        total_mass=total_mass, part_masses=part_masses, point_mass=pm, readouts=readouts,
+    )  # fmt: skip

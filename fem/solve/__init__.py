@@ -1,0 +1,1 @@
+"""Linear, modal and harmonic solves on reduced (constrained) systems."""

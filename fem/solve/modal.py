@@ -1,0 +1,117 @@
+"""Modal solve: shift-invert Lanczos (ARPACK via scipy ``eigsh``) on K phi = w^2 M phi."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from fem.errors import ModelError, SolverError
+from fem.solve.linalg import factorize
+
+
+@dataclass(frozen=True)
+class ModalResult:
+    """Mass-normalised modes of a reduced system.
+
+    ``participation[i, d] = phi_i^T (M r_d)`` for the influence vectors r_d (unit rigid
+    translations along x, y, z); ``effective_mass = participation**2`` (kg) and
+    ``effective_mass_fraction`` divides by ``total_mass``.
+    """
+
+    frequencies_hz: np.ndarray  # (k,)
+    eigenvalues: np.ndarray  # (k,) omega^2, rad^2/s^2
+    shapes: np.ndarray  # (n_reduced, k), phi^T M phi = 1
+    participation: np.ndarray  # (k, 3) kg^0.5
+    effective_mass: np.ndarray  # (k, 3) kg
+    effective_mass_fraction: np.ndarray  # (k, 3)
+    total_mass: float
+    shift: float  # sigma used, rad^2/s^2
+    residuals: np.ndarray  # |K phi - lambda M phi| / |K phi|
+
+    @property
+    def omega(self) -> np.ndarray:
+        return np.sqrt(np.maximum(self.eigenvalues, 0.0))
+
+
+def default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
+    """A small negative shift: safely below zero so free-free systems factor, but large
+    enough to keep K - sigma M well conditioned (1e-8 of the highest element frequency
+    squared, estimated from the diagonals)."""
+    kd = K.diagonal()
+    md = M.diagonal()
+    ok = md > 0
+    scale = float(np.median(kd[ok] / md[ok])) if ok.any() else 1.0
+    return -max(1e-8 * scale, (2 * np.pi * 0.1) ** 2)
+
+
+def solve_modal(
+    K: sp.spmatrix,
+    M: sp.spmatrix,
+    n_modes: int = 6,
+    influence: np.ndarray | None = None,
+    total_mass: float | None = None,
+    shift: float | None = None,
+    backend: str = "auto",
+    tol: float = 1e-12,
+) -> ModalResult:
+    """The ``n_modes`` modes nearest ``shift`` (default: just below zero, i.e. the lowest).
+
+    ``influence`` (n_reduced, 3) holds ``T^T M_full r_d``; ``total_mass`` the model mass.
+    A shift that lands on an eigenvalue is moved by 1% of its size and retried.
+    """
+    n = K.shape[0]
+    if n_modes >= n - 1:
+        raise ModelError(
+            f"modal.modes = {n_modes} is too many for a model with {n} free DOFs; ask for fewer."
+        )
+    sigma = default_shift(K, M) if shift is None else float(shift)
+    lu = None
+    for _attempt in range(4):
+        try:
+            lu = factorize((K - sigma * M).tocsc(), backend=backend, symmetric=True)
+            break
+        except SolverError:
+            sigma = sigma * 1.01 - 1e-3 * (abs(sigma) + 1.0)
+    if lu is None:
+        raise SolverError(
+            "could not factor K - sigma M at any shift tried; the model is singular "
+            "(check supports and couplings)."
+        )
+    op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
+    try:
+        vals, vecs = spla.eigsh(
+            K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
+            ncv=min(n - 1, max(2 * n_modes + 1, 24)),
+        )  # fmt: skip
+    except spla.ArpackNoConvergence as exc:
+        raise SolverError(
+            f"the eigen solver did not converge ({len(exc.eigenvalues)} of {n_modes} modes); "
+            "ask for fewer modes or set modal.shift near the frequencies of interest."
+        ) from None
+    order = np.argsort(vals)
+    vals, vecs = vals[order], vecs[:, order]
+    norms = np.sqrt(np.einsum("ik,ik->k", vecs, M @ vecs))
+    vecs = vecs / norms
+    # a deterministic sign: the largest component of each mode is positive
+    idx = np.argmax(np.abs(vecs), axis=0)
+    vecs = vecs * np.sign(vecs[idx, np.arange(vecs.shape[1])])
+    Kphi = K @ vecs
+    res = np.linalg.norm(Kphi - (M @ vecs) * vals, axis=0) / np.maximum(
+        np.linalg.norm(Kphi, axis=0), np.finfo(float).tiny
+    )
+    if not np.all(np.isfinite(vals)) or not np.all(np.isfinite(vecs)):
+        raise SolverError("the eigen solve produced NaN or Inf; the model is ill-posed.")
+    if influence is None:
+        influence = np.zeros((n, 3))
+    gamma = vecs.T @ influence
+    meff = gamma**2
+    mtot = float(total_mass) if total_mass else float("nan")
+    freqs = np.sqrt(np.maximum(vals, 0.0)) / (2 * np.pi)
+    return ModalResult(
+        frequencies_hz=freqs, eigenvalues=vals, shapes=vecs, participation=gamma,
+        effective_mass=meff, effective_mass_fraction=meff / mtot, total_mass=mtot,
+        shift=sigma, residuals=res,
+    )  # fmt: skip
