@@ -40,8 +40,12 @@ def available_backends() -> tuple[str, ...]:
     return BACKENDS
 
 
-def factorize(A: sp.spmatrix, backend: str = "auto", symmetric: bool = True) -> Factorization:
+def factorize(
+    A: sp.spmatrix, backend: str = "auto", symmetric: bool = True, definite: bool = False
+) -> Factorization:
     """Factor a square sparse matrix (real or complex).
+
+    ``symmetric``: A = A^T (also complex symmetric); ``definite``: no pivoting needed.
 
     Raises SolverError when the matrix is exactly singular (e.g. an unconstrained model
     with a zero shift).
@@ -56,7 +60,7 @@ def factorize(A: sp.spmatrix, backend: str = "auto", symmetric: bool = True) -> 
         lu = spla.splu(
             A,
             permc_spec="MMD_AT_PLUS_A" if symmetric else "COLAMD",
-            diag_pivot_thresh=0.0 if symmetric else 1.0,
+            diag_pivot_thresh=(0.0 if definite else 0.01) if symmetric else 1.0,
             options=options,
         )
     except RuntimeError as exc:  # "Factor is exactly singular"

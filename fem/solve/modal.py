@@ -71,7 +71,7 @@ def solve_modal(
     lu = None
     for _attempt in range(4):
         try:
-            lu = factorize((K - sigma * M).tocsc(), backend=backend, symmetric=True)
+            lu = factorize((K - sigma * M).tocsc(), backend=backend, definite=sigma < 0)
             break
         except SolverError:
             sigma = sigma * 1.01 - 1e-3 * (abs(sigma) + 1.0)

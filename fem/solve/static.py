@@ -13,7 +13,7 @@ def solve_static(
     K: sp.spmatrix, f: np.ndarray, backend: str = "auto", factorization: Factorization | None = None
 ) -> np.ndarray:
     """Solve K u = f (f may be (n,) or (n, m)); raises SolverError on a singular K."""
-    lu = factorization or factorize(K, backend=backend, symmetric=True)
+    lu = factorization or factorize(K, backend=backend, symmetric=True, definite=True)
     u = lu.solve(f)
     if not np.all(np.isfinite(u)):
         raise SolverError(
