@@ -5,11 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from fem.errors import ModelError, SolverError
-from fem.solve.linalg import factorize
+from fem.solve.linalg import Factorization, factorize
 
 
 @dataclass(frozen=True)
@@ -38,13 +39,39 @@ class ModalResult:
 
 def default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
     """A small negative shift: safely below zero so free-free systems factor, but large
-    enough to keep K - sigma M well conditioned (1e-8 of the highest element frequency
+    enough to keep K - sigma M well conditioned (1e-10 of the typical element frequency
     squared, estimated from the diagonals)."""
     kd = K.diagonal()
     md = M.diagonal()
     ok = md > 0
     scale = float(np.median(kd[ok] / md[ok])) if ok.any() else 1.0
-    return -max(1e-8 * scale, (2 * np.pi * 0.1) ** 2)
+    return -max(1e-10 * scale, (2 * np.pi * 0.1) ** 2)
+
+
+DENSE_LIMIT = 300  # below this many DOFs a dense generalized eigen solve is used
+
+
+def _dense_modes(K, M, sigma: float, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
+    """All modes of a small system by LAPACK; the ``n_modes`` nearest sigma."""
+    vals, vecs = sla.eigh(K.toarray(), M.toarray())
+    pick = np.sort(np.argsort(np.abs(vals - sigma))[:n_modes])
+    return vals[pick], vecs[:, pick]
+
+
+def factor_shifted(
+    K: sp.spmatrix, M: sp.spmatrix, shift: float | None = None, backend: str = "auto"
+) -> tuple[Factorization, float]:
+    """Factor K - sigma M, moving sigma off an eigenvalue if it lands on one."""
+    sigma = default_shift(K, M) if shift is None else float(shift)
+    for _attempt in range(4):
+        try:
+            return factorize((K - sigma * M).tocsc(), backend=backend, definite=sigma < 0), sigma
+        except SolverError:
+            sigma = sigma * 1.01 - 1e-3 * (abs(sigma) + 1.0)
+    raise SolverError(
+        "could not factor K - sigma M at any shift tried; the model is singular "
+        "(check supports and couplings)."
+    )
 
 
 def solve_modal(
@@ -56,41 +83,38 @@ def solve_modal(
     shift: float | None = None,
     backend: str = "auto",
     tol: float = 1e-12,
+    factorization: Factorization | None = None,
 ) -> ModalResult:
     """The ``n_modes`` modes nearest ``shift`` (default: just below zero, i.e. the lowest).
 
     ``influence`` (n_reduced, 3) holds ``T^T M_full r_d``; ``total_mass`` the model mass.
-    A shift that lands on an eigenvalue is moved by 1% of its size and retried.
+    A shift that lands on an eigenvalue is moved by 1% of its size and retried. A
+    ``factorization`` of K - shift M from :func:`factor_shifted` may be passed in.
     """
     n = K.shape[0]
-    if n_modes >= n - 1:
+    if n_modes > n:
         raise ModelError(
             f"modal.modes = {n_modes} is too many for a model with {n} free DOFs; ask for fewer."
         )
-    sigma = default_shift(K, M) if shift is None else float(shift)
-    lu = None
-    for _attempt in range(4):
+    if factorization is None:
+        factorization, sigma = factor_shifted(K, M, shift, backend)
+    else:
+        sigma = float(shift)
+    if n <= DENSE_LIMIT:
+        vals, vecs = _dense_modes(K, M, sigma, n_modes)
+    else:
+        op = spla.LinearOperator((n, n), matvec=factorization.solve, dtype=float)
         try:
-            lu = factorize((K - sigma * M).tocsc(), backend=backend, definite=sigma < 0)
-            break
-        except SolverError:
-            sigma = sigma * 1.01 - 1e-3 * (abs(sigma) + 1.0)
-    if lu is None:
-        raise SolverError(
-            "could not factor K - sigma M at any shift tried; the model is singular "
-            "(check supports and couplings)."
-        )
-    op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
-    try:
-        vals, vecs = spla.eigsh(
-            K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
-            ncv=min(n - 1, max(2 * n_modes + 1, 24)),
-        )  # fmt: skip
-    except spla.ArpackNoConvergence as exc:
-        raise SolverError(
-            f"the eigen solver did not converge ({len(exc.eigenvalues)} of {n_modes} modes); "
-            "ask for fewer modes or set modal.shift near the frequencies of interest."
-        ) from None
+            vals, vecs = spla.eigsh(
+                K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
+                ncv=min(n - 1, max(2 * n_modes + 1, 24)),
+            )  # fmt: skip
+        except spla.ArpackNoConvergence as exc:
+            raise SolverError(
+                f"the eigen solver did not converge ({len(exc.eigenvalues)} of {n_modes} "
+                "modes); ask for fewer modes or set modal.shift near the frequencies of "
+                "interest."
+            ) from None
     order = np.argsort(vals)
     vals, vecs = vals[order], vecs[:, order]
     norms = np.sqrt(np.einsum("ik,ik->k", vecs, M @ vecs))

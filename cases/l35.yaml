@@ -1,0 +1,32 @@
+# The paper's L-35 finite-element model (section 2.4): a 35 x 20 x 0.5 mm stainless steel
+# strip in a 5 x 20 x 10 mm base fixed at its bottom face, with the 5 g gyroscope as a
+# point mass 5 mm from the tip, coupled to the strip's top face within a 5 mm pinball.
+name: L-35
+geometry:
+  cantilever: {length: 35 mm, width: 20 mm, thickness: 0.5 mm}
+  base: {length: 5 mm, width: 20 mm, height: 10 mm}
+material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
+point_mass:
+  mass: 5 g
+  position: [30 mm, 0 mm, 0.25 mm]
+  inertia: null
+  pinball_radius: 5 mm
+  coupling: distributing
+  surface: top
+mesh: {element: hex20, size: 1 mm, thickness_layers: 1}
+modal: {modes: 6}
+harmonic:
+  range: [0 Hz, 300 Hz]
+  points: 301
+  cluster: true
+  method: modal
+  direction: z
+  accelerations: [0.1 G, 0.25 G, 0.5 G, 0.75 G, 1.0 G, 1.25 G, 1.5 G, 1.75 G, 2.0 G]
+  damping: {ratio: 0.02}
+  probes: [1 Hz, 40 Hz, mode_1]
+sensor:
+  gyroscope: {sensitivity: 5 mV/(deg/s), range: 250 deg/s, axis: y}
+  band: [0.1 Hz, 40 Hz]
+calibration:
+  frequencies: [10 Hz, 20 Hz, 30 Hz, 40 Hz]
+  accelerations: [0.1 G, 0.25 G, 0.5 G, 0.75 G, 1.0 G, 1.25 G, 1.5 G, 1.75 G, 2.0 G]

@@ -1,0 +1,30 @@
+"""``jerkfem check CASE``: validate a case and print the model size it would build."""
+
+from __future__ import annotations
+
+from fem.commands.common import add_case_arguments
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "check",
+        help="validate a case and print the model size it would build",
+        description="Validate a case file (no solve) and print the mesh and model size.",
+    )
+    add_case_arguments(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from fem.case import load_case
+    from fem.model import build_mesh
+
+    case = load_case(args.case, args.overrides)
+    mesh = build_mesh(case)
+    n_ref = 1 if case.point_mass is not None else 0
+    n_dofs = 3 * (mesh.n_nodes - mesh.node_sets["fixed"].size) + 6 * n_ref
+    print(
+        f"{case.name}: valid; {case.mesh.element} mesh with {mesh.n_cells} elements, "
+        f"{mesh.n_nodes} nodes, about {n_dofs} DOFs."
+    )
+    return 0

@@ -1,0 +1,1 @@
+"""Writing results: staged output directories, JSON, CSV and VTU files."""

@@ -1,0 +1,213 @@
+"""Everything a run writes into its results directory, from an ``Analysis``.
+
+Files (see README "Outputs"): summary.json, modes.csv, modes.vtu, report.md and, with a
+harmonic section, frf.csv, probes.csv, calibration.csv, harmonic.vtu and PNG figures.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from fem import __version__, plot
+from fem.io.files import write_csv, write_json, write_vtu
+from fem.io.report import markdown_report
+from fem.io.staging import write_text_atomic
+from fem.pipeline import Analysis
+from fem.sensor import G_ACCEL
+
+DEG = 180.0 / np.pi
+PAPER = {
+    "f1_hz_fea": 138.95,
+    "f1_hz_eq26": 140.23,
+    "f1_hz_experiment": 111.0,
+    "S_j_deg_s_per_G_s": 0.0516,
+    "S_j_mV_per_G_s": 0.258,
+    "max_jerk_G_s": 4844.0,
+    "tip_deflection_mm_1g_1hz": 0.017,
+    "angular_velocity_deg_s_1g_1hz": 0.32,
+    "angular_velocity_deg_s_1g_40hz": 13.76,
+    "angular_velocity_deg_s_1g_139hz": 1026.11,
+    "calibration_r_squared": 0.99,
+}
+
+
+def summary(an: Analysis, case_sha256: str) -> dict:
+    """The machine-readable results (keys are a contract; see README)."""
+    m, modal, case = an.model, an.modal, an.case
+    out: dict = {
+        "jerkfem_version": __version__,
+        "case": {"name": case.name, "source": str(case.source), "sha256": case_sha256},
+        "model": {
+            "n_nodes": m.mesh.n_nodes,
+            "n_elements": m.mesh.n_cells,
+            "n_dofs": m.n_dofs,
+            "element": m.element,
+            "cell_type": m.mesh.cell_type,
+            "total_mass_kg": m.total_mass,
+            "part_masses_kg": m.part_masses,
+        },
+        "modal": {
+            "frequencies_hz": modal.frequencies_hz,
+            "effective_mass_fraction_x": modal.effective_mass_fraction[:, 0],
+            "effective_mass_fraction_y": modal.effective_mass_fraction[:, 1],
+            "effective_mass_fraction_z": modal.effective_mass_fraction[:, 2],
+            "effective_mass_kg_z": modal.effective_mass[:, 2],
+            "participation_factor_z": modal.participation[:, 2],
+            "shift_rad2_s2": modal.shift,
+            "max_relative_residual": float(modal.residuals.max()),
+        },
+        "static_1g": {
+            "tip_deflection_mm": an.static.tip_deflection * 1e3,
+            "gyro_rotation_rad": an.static.gyro_rotation,
+            "gyro_rotation_deg": an.static.gyro_rotation * DEG,
+        },
+        "references": an.references,
+        "paper": PAPER,
+        "timings_s": an.timings,
+    }
+    if m.point_mass is not None:
+        out["model"]["point_mass"] = {
+            "mass_kg": m.point_mass.mass,
+            "coupling": m.point_mass.coupling,
+            "coupled_nodes": int(m.point_mass.coupled_nodes.size),
+        }
+    h = an.harmonic
+    if h is not None:
+        out["harmonic"] = {
+            "method": h.method,
+            "damping": h.damping_note,
+            "n_frequencies": int(h.freq_hz.size),
+            "range_hz": [float(h.freq_hz[0]), float(h.freq_hz[-1])],
+            "accelerations_g": h.levels / G_ACCEL,
+            "probes": [
+                {
+                    k: r[k]
+                    for k in (
+                        "frequency_hz",
+                        "acceleration_g",
+                        "tip_deflection_mm",
+                        "angular_velocity_deg_s",
+                    )
+                }  # fmt: skip
+                for r in h.probes
+            ],
+        }
+        gyro_mV = h.sensitivity.S_j_mV_per_G_s[0] / max(h.sensitivity.S_j_deg_s_per_G_s[0], 1e-300)
+        b = h.band
+        out["sensitivity"] = {
+            "band_hz": list(b.band_hz),
+            "S_j_band_mean_deg_s_per_G_s": b.mean,
+            "S_j_band_mean_mV_per_G_s": b.mean * gyro_mV,
+            "S_j_band_min_deg_s_per_G_s": b.minimum,
+            "S_j_band_max_deg_s_per_G_s": b.maximum,
+            "S_j_band_variation_pct": b.variation_pct,
+            "S_j_static_deg_s_per_G_s": an.static.gyro_rotation * DEG,
+        }
+        c = h.calibration
+        out["calibration"] = {
+            "slope_mV_per_G_s": c.slope_mV_per_G_s,
+            "intercept_mV": c.intercept_mV,
+            "slope_through_origin_mV_per_G_s": c.slope_through_origin_mV_per_G_s,
+            "r_squared": c.r_squared,
+            "linearity_pct": c.linearity_pct,
+            "max_jerk_G_s": c.max_jerk_G_s,
+            "max_jerk_m_s3": c.max_jerk_G_s * G_ACCEL,
+            "max_jerk_at_frequency_hz": c.max_jerk_frequency_hz,
+            "n_points": c.n_points,
+        }
+    return out
+
+
+def write_outputs(an: Analysis, directory: Path, case_sha256: str, echo=None) -> dict:
+    """Write every result file into ``directory`` (an empty staging directory)."""
+    echo = echo or (lambda s: None)
+    d = Path(directory)
+    data = summary(an, case_sha256)
+    modal = an.modal
+    m = an.model
+    k = modal.frequencies_hz.size
+    cols = {"mode": np.arange(1, k + 1), "frequency_hz": modal.frequencies_hz}
+    for i, ax in enumerate("xyz"):
+        cols[f"participation_{ax}_sqrt_kg"] = modal.participation[:, i]
+    for i, ax in enumerate("xyz"):
+        cols[f"effective_mass_{ax}_kg"] = modal.effective_mass[:, i]
+    for i, ax in enumerate("xyz"):
+        cols[f"effective_mass_fraction_{ax}"] = modal.effective_mass_fraction[:, i]
+    write_csv(d / "modes.csv", cols)
+    shapes = m.node_displacements(modal.shapes)  # (n, 3, k)
+    if an.case.output.vtu:
+        fields = {}
+        for i in range(k):
+            u = shapes[:, :, i]
+            fields[f"mode_{i + 1}"] = u / max(np.abs(u).max(), 1e-300)
+        write_vtu(d / "modes.vtu", m.mesh, fields)
+    h = an.harmonic
+    if h is not None:
+        _write_harmonic(an, d)
+    write_text_atomic(d / "report.md", markdown_report(an, data))
+    write_json(d / "summary.json", data)
+    echo(f"  wrote {len(list(d.iterdir()))} files")
+    return data
+
+
+def _write_harmonic(an: Analysis, d: Path) -> None:
+    h = an.harmonic
+    s = h.sensitivity
+    f = h.freq_hz
+    w = 2 * np.pi * f
+    cols = {
+        "frequency_hz": f,
+        "tip_deflection_mm_per_G": np.abs(h.tip_per_accel) * G_ACCEL * 1e3,
+        "tip_deflection_phase_deg": np.angle(h.tip_per_accel, deg=True),
+        "gyro_rotation_deg_per_G": np.abs(h.theta_per_accel) * G_ACCEL * DEG,
+        "gyro_rotation_phase_deg": np.angle(h.theta_per_accel, deg=True),
+        "angular_velocity_deg_s_per_G": w * np.abs(h.theta_per_accel) * G_ACCEL * DEG,
+        "S_a_deg_s_per_G": s.S_a_deg_s_per_G,
+        "S_a_phase_deg": s.S_a_phase_deg,
+        "S_j_deg_s_per_G_s": s.S_j_deg_s_per_G_s,
+        "S_j_phase_deg": s.S_j_phase_deg,
+        "S_a_mV_per_G": s.S_a_mV_per_G,
+        "S_j_mV_per_G_s": s.S_j_mV_per_G_s,
+    }
+    for a in h.levels:
+        g = f"{a / G_ACCEL:g}G"
+        cols[f"tip_deflection_mm_at_{g}"] = np.abs(h.tip_per_accel) * a * 1e3
+        cols[f"angular_velocity_deg_s_at_{g}"] = w * np.abs(h.theta_per_accel) * a * DEG
+    write_csv(d / "frf.csv", cols)
+    # probes.csv in the paper's Table 3 layout: one row per level, two columns per probe
+    probe_cols: dict = {"acceleration_g": h.levels / G_ACCEL}
+    for label in dict.fromkeys(r["probe"] for r in h.probes):
+        rows = [r for r in h.probes if r["probe"] == label]
+        tag = f"{rows[0]['frequency_hz']:.6g}Hz"
+        probe_cols[f"U_tip_mm_at_{tag}"] = [r["tip_deflection_mm"] for r in rows]
+        probe_cols[f"Omega_tip_deg_s_at_{tag}"] = [r["angular_velocity_deg_s"] for r in rows]
+    write_csv(d / "probes.csv", probe_cols)
+    c = h.calibration
+    write_csv(
+        d / "calibration.csv",
+        {
+            "frequency_hz": c.freq_hz,
+            "acceleration_g": c.accel_g,
+            "jerk_G_s": c.jerk_G_s,
+            "jerk_m_s3": c.jerk_m_s3,
+            "angular_velocity_deg_s": c.omega_deg_s,
+            "voltage_mV": c.voltage_mV,
+            "fit_voltage_mV": c.slope_mV_per_G_s * c.jerk_G_s + c.intercept_mV,
+        },
+    )
+    if an.case.output.vtu:
+        fields = {}
+        for fp, u in h.probe_fields.items():
+            tag = f"u_per_G_{fp:.6g}Hz"
+            fields[f"{tag}_real"] = u.real
+            fields[f"{tag}_imag"] = u.imag
+            fields[f"{tag}_amplitude"] = np.abs(u)
+            fields[f"{tag}_phase_deg"] = np.angle(u, deg=True)
+        write_vtu(d / "harmonic.vtu", an.model.mesh, fields)
+    if an.case.output.plots:
+        band = an.case.sensor.band_hz
+        plot.bode(d / "bode.png", h, an.modal.frequencies_hz, band)
+        plot.levels(d / "levels.png", h)
+        plot.calibration(d / "calibration.png", c)
