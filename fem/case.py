@@ -250,9 +250,9 @@ def load_case(path: str | Path, overrides: Sequence[str] = ()) -> Case:
     read as YAML and replaces (or creates) that key before validation.
     """
     source = str(path)
-    data = _load_yaml(_read_text(path), shown(source))
+    data = _load_yaml(_read_text(path), _quoted(source))
     if data is None:
-        raise CaseError("", f"the case file {shown(source)} is empty; start it with 'name:'.")
+        raise CaseError("", f"the case file {_quoted(source)} is empty; start it with 'name:'.")
     _check_top_level(data, source)
     data = copy.deepcopy(data)
     for text in overrides:
@@ -341,7 +341,7 @@ def _read_bytes(path: str | Path) -> bytes:
         reason = "permission denied"
     except OSError as err:
         reason = _one_line(err.strerror or type(err).__name__)
-    raise CaseError("", f"cannot read the case file {shown(str(path))} ({reason}); check the path.")
+    raise CaseError("", f"cannot read the case file {_quoted(path)} ({reason}); check the path.")
 
 
 def _read_text(path: str | Path) -> str:
@@ -350,7 +350,7 @@ def _read_text(path: str | Path) -> str:
         return _read_bytes(path).decode("utf-8")
     except UnicodeDecodeError:
         raise CaseError(
-            "", f"the case file {shown(str(path))} is not UTF-8 text; save it as UTF-8."
+            "", f"the case file {_quoted(path)} is not UTF-8 text; save it as UTF-8."
         ) from None
 
 
@@ -367,6 +367,11 @@ def _load_yaml(text: str, source: str, key: str = "") -> Any:
         raise CaseError(
             key, f"{source}: invalid YAML ({_one_line(str(err))}); fix the syntax."
         ) from None
+
+
+def _quoted(path: str | Path) -> str:
+    """A file name quoted for a message, in full (control characters escaped)."""
+    return repr(str(path))
 
 
 def _one_line(text: str) -> str:
@@ -393,17 +398,18 @@ def _apply_override(data: dict, text: str) -> None:
             "such as 'mesh.size=0.5 mm'.",
         )
     value = _load_yaml(value_text, f"the value of override {shown(text)}", key=path)
-    steps: list[str | int] = [
-        name if name else int(index) for name, index in _STEP.findall(path)
-    ]
+    steps: list[str | int] = [name if name else int(index) for name, index in _STEP.findall(path)]
     container: Any = data
     walked = ""
     for i, step in enumerate(steps):
         last = i == len(steps) - 1
         if isinstance(step, str):
             if not isinstance(container, dict):
-                raise CaseError(walked, f"override {shown(text)} needs a mapping here, "
-                                f"but the case has {shown(container)}.")
+                raise CaseError(
+                    walked,
+                    f"override {shown(text)} needs a mapping here, "
+                    f"but the case has {shown(container)}.",
+                )
             if last:
                 container[step] = value
                 return
@@ -411,10 +417,16 @@ def _apply_override(data: dict, text: str) -> None:
                 container[step] = {}
         else:
             if not isinstance(container, list) or step >= len(container):
-                found = (f"only {len(container)} items" if isinstance(container, list)
-                         else shown(container))
-                raise CaseError(walked, f"override {shown(text)} refers to item [{step}], "
-                                f"but the case has {found} here.")
+                found = (
+                    f"only {len(container)} items"
+                    if isinstance(container, list)
+                    else shown(container)
+                )
+                raise CaseError(
+                    walked,
+                    f"override {shown(text)} refers to item [{step}], "
+                    f"but the case has {found} here.",
+                )
             if last:
                 container[step] = value
                 return
@@ -425,8 +437,18 @@ def _apply_override(data: dict, text: str) -> None:
 # --------------------------------------------------------------------------- helpers
 
 _TOP_KEYS = (
-    "name", "geometry", "material", "base_material", "point_mass", "mesh", "modal",
-    "static", "harmonic", "sensor", "calibration", "output",
+    "name",
+    "geometry",
+    "material",
+    "base_material",
+    "point_mass",
+    "mesh",
+    "modal",
+    "static",
+    "harmonic",
+    "sensor",
+    "calibration",
+    "output",
 )
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,99}")
@@ -483,9 +505,7 @@ def _list(value: Any, key: str, what: str, length: int | None = None) -> list:
     if not isinstance(value, list):
         raise CaseError(key, f"expected a list of {count}{what}, got {shown(value)}.")
     if length is not None and len(value) != length:
-        raise CaseError(
-            key, f"expected a list of exactly {length} {what}, got {len(value)} items."
-        )
+        raise CaseError(key, f"expected a list of exactly {length} {what}, got {len(value)} items.")
     if not value:
         raise CaseError(key, f"expected a non-empty list of {what}, got an empty list.")
     return value
@@ -521,9 +541,7 @@ def _ratio(value: Any, key: str) -> float:
 def _int(value: Any, key: str, minimum: int) -> int:
     """A whole number >= ``minimum`` (booleans and floats are rejected)."""
     if isinstance(value, bool) or not isinstance(value, int):
-        raise CaseError(
-            key, f"expected a whole number of at least {minimum}, got {shown(value)}."
-        )
+        raise CaseError(key, f"expected a whole number of at least {minimum}, got {shown(value)}.")
     if value < minimum:
         raise CaseError(key, f"must be at least {minimum}, got {shown(value)}.")
     return value
@@ -585,14 +603,19 @@ def _parse_geometry(value: Any) -> Geometry:
     """geometry.cantilever and optional geometry.base."""
     m = _mapping(value, "geometry", ("cantilever", "base"), required=("cantilever",))
     key = "geometry.cantilever"
-    c = _mapping(m["cantilever"], key, ("length", "width", "thickness"),
-                 required=("length", "width", "thickness"))
+    c = _mapping(
+        m["cantilever"],
+        key,
+        ("length", "width", "thickness"),
+        required=("length", "width", "thickness"),
+    )
     strip = Strip(**{n: _positive(c[n], _join(key, n), "length") for n in c})
     if m.get("base") is None:
         return Geometry(strip, None)
     key = "geometry.base"
-    b = _mapping(m["base"], key, ("length", "width", "height"),
-                 required=("length", "width", "height"))
+    b = _mapping(
+        m["base"], key, ("length", "width", "height"), required=("length", "width", "height")
+    )
     base = BaseBlock(**{n: _positive(b[n], _join(key, n), "length") for n in b})
     if base.width < strip.width:
         raise CaseError(
@@ -726,8 +749,16 @@ def _parse_harmonic(value: Any, modal: ModalSpec) -> HarmonicSpec | None:
     if value is None:
         return None
     key = "harmonic"
-    names = ("range", "points", "cluster", "method", "direction", "accelerations",
-             "damping", "probes")
+    names = (
+        "range",
+        "points",
+        "cluster",
+        "method",
+        "direction",
+        "accelerations",
+        "damping",
+        "probes",
+    )
     m = _mapping(value, key, names, required=("range", "damping"))
     method = _choice(m.get("method"), "harmonic.method", METHODS, "modal")
     points = m.get("points")
@@ -769,7 +800,8 @@ def _parse_damping(value: Any, key: str, modes: int, method: str) -> Damping:
     items = _list(m[kind], sub, "damping ratios, one per mode")
     if len(items) != modes:
         raise CaseError(
-            sub, f"gives {len(items)} per-mode ratios but modal.modes is {modes}; "
+            sub,
+            f"gives {len(items)} per-mode ratios but modal.modes is {modes}; "
             "give one ratio per mode.",
         )
     if method != "modal":
@@ -785,9 +817,7 @@ def _parse_rayleigh(value: Any, key: str) -> Damping:
     given = {k for k, v in m.items() if v is not None}
     if given & {"ratio", "frequencies"}:
         if given & {"alpha", "beta"}:
-            raise CaseError(
-                key, "give either alpha and beta, or ratio and frequencies, not both."
-            )
+            raise CaseError(key, "give either alpha and beta, or ratio and frequencies, not both.")
         for name in ("ratio", "frequencies"):
             if name not in given:
                 raise CaseError(
@@ -805,7 +835,8 @@ def _parse_rayleigh(value: Any, key: str) -> Damping:
         )
     if not given:
         raise CaseError(
-            key, "give alpha (1/s) and beta (s), or ratio and frequencies such as "
+            key,
+            "give alpha (1/s) and beta (s), or ratio and frequencies such as "
             "{ratio: 0.02, frequencies: [10 Hz, 200 Hz]}.",
         )
     alpha = _non_negative(m["alpha"], _join(key, "alpha"), "rate") if "alpha" in given else 0.0
@@ -846,9 +877,7 @@ def _parse_sensor(value: Any) -> SensorSpec:
     rng = "250 deg/s" if rng is None else rng
     band = m.get("band")
     return SensorSpec(
-        gyro_sensitivity=_positive(
-            sens, _join(key, "sensitivity"), "gyro_sensitivity"
-        ),
+        gyro_sensitivity=_positive(sens, _join(key, "sensitivity"), "gyro_sensitivity"),
         gyro_range=_positive(rng, _join(key, "range"), "angular_velocity"),
         axis=_choice(g.get("axis"), _join(key, "axis"), AXES, "y"),
         band_hz=(0.1, 40.0) if band is None else _frequency_pair(band, "sensor.band"),

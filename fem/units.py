@@ -77,8 +77,10 @@ DIMENSIONS: dict[str, _Dimension] = {
     "frequency": _Dimension("a frequency", "Hz", "'40 Hz'"),
     "angular_velocity": _Dimension("an angular velocity", "rad/s", "'250 deg/s'", 1),
     "gyro_sensitivity": _Dimension(
-        "a gyroscope sensitivity (voltage per angular velocity)", "V/(rad/s)",
-        "'5 mV/(deg/s)'", -1,
+        "a gyroscope sensitivity (voltage per angular velocity)",
+        "V/(rad/s)",
+        "'5 mV/(deg/s)'",
+        -1,
     ),
     "inertia": _Dimension("a moment of inertia", "kg*m^2", "'1e-9 kg*m^2'"),
     "dimensionless": _Dimension("a plain number", "dimensionless", "'0.27'"),
@@ -169,9 +171,9 @@ def _safe_powers(text: str) -> bool:
                 return False
         elif not (before[-1].isalpha() or before[-1] == "_"):
             return False
-        after = text[match.end():]
+        after = text[match.end() :]
         exponent = _EXPONENT.match(after)
-        if exponent is None or _POWER.match(after[exponent.end():].lstrip()):
+        if exponent is None or _POWER.match(after[exponent.end() :].lstrip()):
             return False
     return True
 
