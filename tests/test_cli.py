@@ -1,0 +1,150 @@
+"""The command line end to end: files and keys of a run, and one clear sentence with exit
+status 2 for each class of bad input, leaving earlier results untouched."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+from fem.cli import main
+
+SMALL = """\
+name: small
+geometry:
+  cantilever: {length: 20 mm, width: 6 mm, thickness: 0.5 mm}
+  base: {length: 2 mm, width: 6 mm, height: 2 mm}
+material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
+point_mass: {mass: 1 g, position: [17 mm, 0 mm, 0.25 mm], pinball_radius: 2 mm}
+mesh: {element: hex8i, size: 1 mm, thickness_layers: 1}
+modal: {modes: 4}
+harmonic:
+  range: [0 Hz, 600 Hz]
+  points: 61
+  damping: {ratio: 0.02}
+  probes: [1 Hz, 40 Hz, mode_1]
+calibration: {frequencies: [10 Hz, 40 Hz], accelerations: [0.5 G, 1 G]}
+output: {plots: true}
+"""
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cli")
+    case = d / "small.yaml"
+    case.write_text(SMALL)
+    out = d / "out"
+    code = main(["run", str(case), "--out", str(out)])
+    return code, case, out
+
+
+def test_run_writes_the_contracted_files_and_keys(small_run):
+    code, _, out = small_run
+    assert code == 0
+    for name in ["summary.json", "modes.csv", "modes.vtu", "frf.csv", "probes.csv",
+                 "calibration.csv", "harmonic.vtu", "bode.png", "levels.png",
+                 "calibration.png", "report.md"]:  # fmt: skip
+        assert (out / name).is_file(), name
+    s = json.loads((out / "summary.json").read_text())
+    assert {"n_nodes", "n_elements", "n_dofs", "element"} <= set(s["model"])
+    f = s["modal"]["frequencies_hz"]
+    assert len(f) == 4 and f == sorted(f)
+    assert len(s["modal"]["effective_mass_fraction_z"]) == 4
+    assert s["static_1g"]["tip_deflection_mm"] > 0 and s["static_1g"]["gyro_rotation_rad"] > 0
+    probes = s["harmonic"]["probes"]
+    assert len(probes) == 3 * 9  # three probes x the nine default levels
+    assert {"frequency_hz", "acceleration_g", "tip_deflection_mm",
+            "angular_velocity_deg_s"} <= set(probes[0])  # fmt: skip
+    for k in ["S_j_band_mean_deg_s_per_G_s", "S_j_band_mean_mV_per_G_s",
+              "S_j_band_variation_pct"]:  # fmt: skip
+        assert k in s["sensitivity"]
+    for k in ["slope_mV_per_G_s", "r_squared", "linearity_pct", "max_jerk_G_s", "n_points"]:
+        assert k in s["calibration"]
+    assert s["calibration"]["n_points"] == 4
+    # mV per (deg/s) of the default MPU9250: 5
+    ratio = (
+        s["sensitivity"]["S_j_band_mean_mV_per_G_s"]
+        / s["sensitivity"]["S_j_band_mean_deg_s_per_G_s"]
+    )
+    assert ratio == pytest.approx(5.0, rel=1e-12)
+
+
+def test_modes_vtu_holds_one_vector_per_mode(small_run):
+    _, _, out = small_run
+    m = meshio.read(out / "modes.vtu")
+    assert [k for k in m.point_data] == [f"mode_{i}" for i in range(1, 5)]
+    assert m.point_data["mode_1"].shape == (m.points.shape[0], 3)
+    assert np.abs(m.point_data["mode_1"]).max() == pytest.approx(1.0)
+
+
+def test_probe_table_scales_linearly_with_level(small_run):
+    _, _, out = small_run
+    s = json.loads((out / "summary.json").read_text())
+    rows = [r for r in s["harmonic"]["probes"] if r["frequency_hz"] == 40.0]
+    ratio = [r["angular_velocity_deg_s"] / r["acceleration_g"] for r in rows]
+    assert np.allclose(ratio, ratio[0], rtol=1e-12)
+
+
+def test_version_and_check(capsys, small_run):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert "jerkfem" in capsys.readouterr().out
+    assert main(["check", str(small_run[1])]) == 0
+    assert "valid" in capsys.readouterr().out
+
+
+BAD = [
+    ("unknown key", "mesh: {element: hex8i, size: 1 mm, thickness_layers: 1}",
+     "mesh: {element: hex8i, size: 1 mm, layers: 1}", "mesh.layers"),
+    ("missing unit", "length: 20 mm", "length: '20'", "geometry.cantilever.length"),
+    ("wrong dimension", "youngs_modulus: 195 GPa", "youngs_modulus: 195 mm",
+     "material.youngs_modulus"),
+    ("negative thickness", "thickness: 0.5 mm", "thickness: -0.5 mm",
+     "geometry.cantilever.thickness"),
+    ("empty pinball", "pinball_radius: 2 mm}", "pinball_radius: 0.01 mm}",
+     "point_mass.pinball_radius"),
+    ("poisson", "poisson_ratio: 0.27", "poisson_ratio: 0.6", "material.poisson_ratio"),
+    ("mass outside strip", "position: [17 mm, 0 mm, 0.25 mm]",
+     "position: [27 mm, 0 mm, 0.25 mm]", "point_mass.position"),
+    ("yaml syntax", "name: small", "name: [small", "bad.yaml"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("what", "old", "new", "key"), BAD, ids=[b[0] for b in BAD])
+def test_bad_input_gives_one_sentence_and_exit_2(tmp_path, capsys, what, old, new, key):
+    assert old in SMALL
+    case = tmp_path / "bad.yaml"
+    case.write_text(SMALL.replace(old, new))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text('{"previous": true}')
+    code = main(["run", str(case), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = [ln for ln in err.strip().splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and key in lines[0], err
+    assert "Traceback" not in err
+    assert (out / "summary.json").read_text() == '{"previous": true}'  # nothing lost
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+
+
+def test_unreadable_case_file(tmp_path, capsys):
+    code = main(["run", str(tmp_path / "nope.yaml"), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2 and "nope.yaml" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_rerun_replaces_results_completely(small_run, tmp_path):
+    _, case, _ = small_run
+    out = tmp_path / "res"
+    out.mkdir()
+    (out / "stale.txt").write_text("old")
+    assert main(["run", str(case), "--out", str(out), "--set", "harmonic=null"]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert "stale.txt" not in names and "summary.json" in names and "frf.csv" not in names
+    assert not [p for p in Path(tmp_path).iterdir() if p.name.startswith(".jerkfem")]

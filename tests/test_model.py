@@ -1,0 +1,127 @@
+"""The sensor model: pinball couplings, mass bookkeeping, and the L-35 against the paper
+and beam theory."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fem.case import load_case
+from fem.constraints import distributing_map, rigid_map, skew
+from fem.errors import CaseError, ModelError
+from fem.model import build_model
+from fem.solve.modal import solve_modal
+from fem.solve.static import solve_static
+
+G = 9.80665
+L35 = "cases/l35.yaml"
+
+
+def _f1(model) -> float:
+    return float(solve_modal(model.K, model.M, 1).frequencies_hz[0])
+
+
+@pytest.fixture(scope="module")
+def l35():
+    model = build_model(load_case(L35))
+    modal = solve_modal(model.K, model.M, 6, model.influence, model.total_mass)
+    u = solve_static(model.K, -model.influence[:, 2] * G)
+    return model, modal, u
+
+
+def test_distributing_map_reproduces_rigid_motion():
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-1, 1, size=(12, 3))
+    ref = np.array([0.3, -0.2, 0.5])
+    G6 = distributing_map(pts, ref, weights=rng.uniform(0.5, 2.0, 12))
+    t, phi = rng.normal(size=3), rng.normal(size=3)
+    u = (t + np.cross(phi, pts)).ravel()
+    assert np.allclose(G6 @ u, np.concatenate([t + np.cross(phi, ref), phi]), atol=1e-12)
+
+
+def test_rigid_map_moves_nodes_rigidly():
+    rng = np.random.default_rng(1)
+    pts = rng.uniform(-1, 1, size=(5, 3))
+    ref = np.zeros(3)
+    q = rng.normal(size=6)
+    u = rigid_map(pts, ref) @ q
+    assert np.allclose(u.reshape(-1, 3), q[:3] + np.cross(q[3:], pts), atol=1e-12)
+    assert np.allclose(skew(q[3:]) @ pts[0], np.cross(q[3:], pts[0]))
+
+
+def test_collinear_pinball_is_an_error():
+    pts = np.column_stack([np.linspace(0, 1, 4), np.zeros(4), np.zeros(4)])
+    with pytest.raises(ModelError, match="collinear"):
+        distributing_map(pts, np.zeros(3))
+    with pytest.raises(ModelError, match="collinear"):
+        rigid_map(pts, np.zeros(3))
+
+
+def test_l35_mass_recovered_from_M_equals_strip_base_and_point_mass(l35):
+    model = l35[0]
+    strip = 35e-3 * 20e-3 * 0.5e-3 * 7969.0
+    base = 5e-3 * 20e-3 * 10e-3 * 7969.0
+    assert model.part_masses["strip"] == pytest.approx(strip, rel=1e-12)
+    assert model.part_masses["base"] == pytest.approx(base, rel=1e-12)
+    assert model.total_mass == pytest.approx(strip + base + 5e-3, rel=1e-12)
+
+
+def test_l35_first_frequency_against_paper_and_beam_theory(l35):
+    """hex20, 1 mm, one layer: 138.17 Hz. Paper FEA 138.95 Hz (-0.56%); exact Euler–Bernoulli
+    with the 5 g mass at x = 30 mm 137.24 Hz (+0.68%: the 20 mm wide strip is partly a plate,
+    E/(1-nu^2) would give 142.5 Hz, and the root is not a perfect clamp)."""
+    from fem.analytic import cantilever_point_mass_frequency_hz
+
+    _, modal, _ = l35
+    f1 = modal.frequencies_hz[0]
+    eb = cantilever_point_mass_frequency_hz(35e-3, 195e9 * 20e-3 * 0.5e-3**3 / 12,
+                                            7969.0 * 20e-3 * 0.5e-3, 5e-3, 30e-3)  # fmt: skip
+    assert f1 == pytest.approx(138.95, rel=0.01)
+    assert 1.0 < f1 / eb < 1.015
+    # the paper's mode ratios: second ~ 10x, sixth ~ 40x the first
+    assert 8.5 < modal.frequencies_hz[1] / f1 < 10.5
+    assert 35 < modal.frequencies_hz[5] / f1 < 45
+    assert modal.effective_mass_fraction[0, 2] > 0.4  # the first mode carries the z response
+
+
+def test_l35_static_tip_deflection_matches_table3(l35):
+    """Table 3: U_tip = 0.017 mm at 1 Hz, 1 G (quasi-static); beam theory with the mass at
+    30 mm gives 0.01719 mm, with the mass at the tip 0.02086 mm."""
+    model, _, u = l35
+    tip = abs(model.read("tip_uz", u)) * 1e3
+    assert tip == pytest.approx(0.017, abs=0.0005)
+    assert tip == pytest.approx(0.017187, rel=0.02)
+
+
+def _coarse(overrides):
+    base = ["mesh.element=hex8i", "mesh.size=1 mm", "harmonic=null", "geometry.base=null"]
+    return build_model(load_case(L35, base + overrides))
+
+
+def test_rigid_coupling_is_stiffer_than_distributing():
+    dist = _f1(_coarse([]))
+    rigid = _f1(_coarse(["point_mass.coupling=rigid"]))
+    assert rigid > dist
+    assert rigid / dist - 1 < 0.01
+
+
+def test_pinball_radius_matters_for_rigid_not_for_distributing():
+    radii = ["3 mm", "5 mm"]
+    dist = [_f1(_coarse([f"point_mass.pinball_radius={r}"])) for r in radii]
+    rigid = [
+        _f1(_coarse([f"point_mass.pinball_radius={r}", "point_mass.coupling=rigid"])) for r in radii
+    ]
+    assert abs(dist[1] / dist[0] - 1) < 0.005  # the mass only needs a foothold
+    assert rigid[1] > rigid[0]  # a larger rigid patch stiffens the strip
+
+
+def test_point_mass_adds_exactly_its_mass_for_both_couplings():
+    bare = _coarse(["point_mass=null"])
+    for coupling in ("distributing", "rigid"):
+        m = _coarse([f"point_mass.coupling={coupling}"])
+        assert m.total_mass - bare.total_mass == pytest.approx(5e-3, rel=1e-10)
+
+
+def test_empty_pinball_names_the_key():
+    with pytest.raises(CaseError, match=r"point_mass\.pinball_radius.*catches no node"):
+        _coarse(["point_mass.pinball_radius=0.1 mm", "point_mass.position=[30.5 mm, 0.5 mm, 3 mm]"])
