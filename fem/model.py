@@ -9,13 +9,14 @@ designer asks for (tip deflection, gyroscope rotation).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 
 from fem.assembly import assemble
 from fem.constraints import Coupling, Reduction, build_reduction, distributing_map
-from fem.errors import CaseError, ModelError
+from fem.errors import CaseError, MeshError, ModelError
 from fem.material import IsotropicMaterial
 from fem.mesh import Mesh
 from fem.mesh.quality import cell_volumes
@@ -47,16 +48,19 @@ class Model:
     part_masses: dict[str, float]
     point_mass: PointMassModel | None
     readouts: dict[str, sp.csr_matrix] = field(default_factory=dict)  # name -> (1, n_red)
+    dofs_per_node: int = 3  # full-vector DOFs per mesh node: 3 (solids) or 6 (beams)
 
     @property
     def n_dofs(self) -> int:
         return int(self.reduction.n_reduced)
 
     def node_displacements(self, q: np.ndarray) -> np.ndarray:
-        """(n_nodes, 3[, m]) mesh displacements from reduced DOFs ``q`` (n_red[, m])."""
+        """(n_nodes, 3[, m]) mesh displacements from reduced DOFs ``q`` (n_red[, m]).
+
+        Only the three translations per node (beam rotations are dropped)."""
         full = self.reduction.expand(q)
-        n = self.mesh.n_nodes
-        return full[: 3 * n].reshape((n, 3) + full.shape[1:])
+        n, k = self.mesh.n_nodes, self.dofs_per_node
+        return full[: k * n].reshape((n, k) + full.shape[1:])[:, :3]
 
     def read(self, name: str, q: np.ndarray) -> np.ndarray:
         """Apply readout ``name`` to reduced vectors ``q`` (n_red,) or (n_red, m)."""
@@ -83,8 +87,29 @@ def coupling_candidates(mesh: Mesh, surface: str) -> np.ndarray:
     return np.intersect1d(boundary_nodes(mesh), mesh.node_sets["strip_all"])
 
 
+def mesh_file_path(case) -> Path:
+    """``mesh.file`` as a path; a relative one is relative to the case file's folder."""
+    path = Path(case.mesh.file).expanduser()
+    if path.is_absolute():
+        return path
+    return Path(str(case.source)).parent / path
+
+
 def build_mesh(case) -> Mesh:
-    """The structured strip (+ base) mesh the case asks for."""
+    """The mesh the case asks for: the structured strip (+ base), or ``mesh.file``.
+
+    An imported mesh carries only the sets ``mesh.sets`` selects: node sets ``fixed``,
+    ``coupling`` (default: the boundary nodes) and ``tip``, cell sets ``strip`` and
+    ``base`` (see :func:`fem.mesh.io.resolve_roles`).
+    """
+    if getattr(case.mesh, "file", None) is not None:
+        from fem.mesh.io import read_mesh, resolve_roles
+
+        try:
+            mesh = read_mesh(mesh_file_path(case), case.mesh.element, scale=case.mesh.unit)
+        except MeshError as exc:
+            raise CaseError("mesh.file", str(exc)) from None
+        return resolve_roles(mesh, dict(case.mesh.sets), source=repr(case.mesh.file))
     geo = case.geometry
     s = geo.cantilever
     base = None if geo.base is None else (geo.base.length, geo.base.width, geo.base.height)
@@ -99,8 +124,13 @@ def build_mesh(case) -> Mesh:
 
 def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
     """Assemble and constrain the sensor model described by ``case``."""
+    if case.mesh.element == "beam":
+        from fem.beam_model import build_beam_model
+
+        return build_beam_model(case, mesh, lumped)
     mesh = mesh if mesh is not None else build_mesh(case)
     element = case.mesh.element
+    imported = "coupling" in mesh.node_sets  # a mesh file's roles (fem.mesh.io)
     mats = [
         IsotropicMaterial(m.youngs_modulus, m.poisson_ratio, m.density)
         for m in (case.material, case.base_material)
@@ -118,13 +148,17 @@ def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
     if case.point_mass is not None:
         p = case.point_mass
         pos = np.asarray(p.position, float)
-        nodes = pinball_nodes(mesh, coupling_candidates(mesh, p.surface), pos, p.pinball_radius)
+        if imported:
+            candidates, where = mesh.node_sets["coupling"], "mesh.sets.coupling"
+        else:
+            candidates, where = coupling_candidates(mesh, p.surface), f"the strip's {p.surface} face"
+        nodes = pinball_nodes(mesh, candidates, pos, p.pinball_radius)
         if nodes.size == 0:
             raise CaseError(
                 "point_mass.pinball_radius",
                 f"the pinball of radius {p.pinball_radius * 1e3:g} mm around "
-                f"{tuple(round(v * 1e3, 4) for v in pos)} mm catches no node of the strip's "
-                f"{p.surface} face; enlarge the radius or move point_mass.position.",
+                f"{tuple(round(v * 1e3, 4) for v in pos)} mm catches no node of "
+                f"{where}; enlarge the radius or move point_mass.position.",
             )
         inertia = np.zeros(3) if p.inertia is None else np.asarray(p.inertia, float)
         pm = PointMassModel(p.mass, inertia, pos, nodes, p.coupling)
@@ -164,10 +198,13 @@ def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
     T = reduction.T
     readouts: dict[str, sp.csr_matrix] = {}
     tip = mesh.node_sets.get("tip_centre", np.zeros(0, dtype=np.int64))
+    if imported:  # mesh.sets.tip: the mean displacement of its nodes
+        tip = mesh.node_sets["tip"]
     if tip.size:
+        sel = tip if imported else tip[:1]
         for ax, d in AXES.items():
             readouts[f"tip_u{ax}"] = (
-                _dof_selector(3 * tip[:1] + d, np.ones(1), n_full) @ T
+                _dof_selector(3 * sel + d, np.full(sel.size, 1.0 / sel.size), n_full) @ T
             ).tocsr()
     if pm is not None:
         for ax, d in AXES.items():
@@ -177,7 +214,17 @@ def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
             readouts[f"gyro_u{ax}"] = (sel @ T).tocsr()
     else:
         face = mesh.node_sets["tip"]
-        G = distributing_map(mesh.points[face], mesh.points[face].mean(axis=0))
+        try:
+            G = distributing_map(mesh.points[face], mesh.points[face].mean(axis=0))
+        except ModelError:
+            if not imported:
+                raise
+            raise CaseError(
+                "mesh.sets.tip",
+                "without a point mass the gyroscope reads the rotation of the tip set, which "
+                "needs three or more nodes not on one line; select a face such as "
+                "{plane: 'x = 35 mm'}.",
+            ) from None
         dofs = (3 * face[:, None] + np.arange(3)).ravel()
         for ax, d in AXES.items():
             readouts[f"gyro_r{ax}"] = (_dof_selector(dofs, G[3 + d], n_full) @ T).tocsr()

@@ -125,3 +125,34 @@ def test_point_mass_adds_exactly_its_mass_for_both_couplings():
 def test_empty_pinball_names_the_key():
     with pytest.raises(CaseError, match=r"point_mass\.pinball_radius.*catches no node"):
         _coarse(["point_mass.pinball_radius=0.1 mm", "point_mass.position=[30.5 mm, 0.5 mm, 3 mm]"])
+
+
+def test_l35_modal_sweep_at_0_and_1_hz_equals_the_static_solve(l35):
+    """Mode acceleration: the static residual makes the low-frequency modal result the
+    static one, whatever the number of modes kept."""
+    from fem.solve.harmonic import DampingModel, modal_transfer
+
+    model, modal, u = l35
+    load = -model.influence[:, 2]
+    static = u / G
+    R = model.readouts["gyro_ry"]
+    h = modal_transfer(modal, load, static, np.array([0.0, 1.0]), DampingModel("ratio", 0.02), R)
+    theta_static = model.read("gyro_ry", static)
+    assert h[0, 0].real == pytest.approx(theta_static, rel=1e-12)
+    assert abs(h[1, 0]) == pytest.approx(abs(theta_static), rel=1e-4)  # (1 Hz / 138 Hz)^2
+
+
+@pytest.mark.slow
+def test_l35_modal_and_full_agree_below_08_f1(l35):
+    """Modal superposition (viscous zeta = 0.02, 6 modes + static residual) against direct
+    complex solves (eta = 2 zeta) on the full L-35 model, at 0.15, 0.45 and 0.75 f1."""
+    from fem.solve.harmonic import DampingModel, full_transfer, modal_transfer
+
+    model, modal, u = l35
+    load = -model.influence[:, 2]
+    f = modal.frequencies_hz[0] * np.array([0.15, 0.45, 0.75])
+    R = model.readouts["gyro_ry"]
+    d = DampingModel("ratio", 0.02)
+    hm = modal_transfer(modal, load, u / G, f, d, R)[:, 0]
+    hf = full_transfer(model.K, model.M, load, f, d, R)[:, 0]
+    assert np.allclose(np.abs(hm), np.abs(hf), rtol=0.005)

@@ -1,0 +1,77 @@
+"""``jerkfem study STUDY``: run a design study (many case variants) as Dask tasks."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from fem.commands.common import echo
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "study",
+        help="run a design study: beam, 3D and closed-form f1 and S_j for many designs",
+        description="Expand a study file (a grid or a list of case variants of one base "
+        "case), run every design by the beam model, the 3D model and the closed forms, and "
+        "write study.csv, study.md and f1.png. Designs run as Dask tasks on a local "
+        "cluster (one worker process per core) or on the cluster given by --scheduler.",
+    )
+    p.add_argument("study", type=Path, help="study file (YAML)")
+    p.add_argument(
+        "--out", type=Path, default=None,
+        help="results directory (default: the study's output key, else results/<name>/)",
+    )  # fmt: skip
+    p.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS",
+        help="address of a running Dask scheduler, e.g. tcp://host:8786 (default: start a "
+        "local cluster)",
+    )  # fmt: skip
+    p.add_argument("--serial", action="store_true", help="run in this process, no Dask")
+    p.add_argument(
+        "--workers", type=int, default=None, metavar="N",
+        help="worker processes of the local cluster (default: one per core)",
+    )  # fmt: skip
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import sys
+
+    from fem.errors import CaseError
+    from fem.io.staging import staged_directory
+    from fem.study import load_study, run_dask, run_serial, write_study
+
+    t0 = time.perf_counter()
+    study = load_study(args.study)
+    if args.serial and args.scheduler:
+        raise CaseError("--scheduler", "cannot be combined with --serial; drop one of them.")
+    if args.workers is not None and args.workers < 1:
+        raise CaseError("--workers", f"must be at least 1, got {args.workers}.")
+    out = args.out or study.output or Path("results") / study.name
+    where = (
+        "serially" if args.serial else f"on {args.scheduler}" if args.scheduler else
+        "on a local Dask cluster"
+    )  # fmt: skip
+    echo(
+        f"study {study.name}: {len(study.designs)} designs x [{', '.join(study.methods)}] "
+        f"{where} -> {out}/"
+    )
+    progress = not args.no_progress and sys.stderr.isatty()
+    if args.serial:
+        rows = run_serial(study, progress=progress)
+    else:
+        rows = run_dask(study, args.scheduler, args.workers, progress=progress)
+    elapsed = time.perf_counter() - t0
+    with staged_directory(out) as stage:
+        write_study(stage, study, rows, elapsed)
+    print((Path(out) / "study.md").read_text(encoding="utf-8"))
+    failed = [r for r in rows if r.get("error")]
+    for r in failed:
+        echo(f"  design {r['design']} ({r['label']}): {r['error']}")
+    echo(
+        f"{len(rows) - len(failed)} of {len(rows)} designs ran without error; results in "
+        f"{out}/ ({elapsed:.1f} s)"
+    )
+    return 0

@@ -1,0 +1,226 @@
+"""Design studies: parsing and expansion, one design as a row, Dask vs serial, the CLI."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from fem import analytic
+from fem.case import load_case
+from fem.cli import main
+from fem.errors import CaseError
+from fem.study import (
+    columns_of,
+    design_overrides,
+    load_study,
+    parse_study,
+    run_dask,
+    run_design,
+    run_serial,
+    tasks_of,
+    write_study,
+)
+
+CASES = Path(__file__).resolve().parents[1] / "cases"
+L35 = CASES / "l35.yaml"
+POSITION = ["{geometry.cantilever.length} - 5 mm", "0 mm", "{geometry.cantilever.thickness} / 2"]
+
+
+def tiny_study(tmp_path: Path) -> Path:
+    """Three designs, beam + formulas; design 3 has a bad thickness, design 4 a bad
+    placeholder: both must fail in their own rows only."""
+    data = {
+        "name": "tiny",
+        "base": str(L35),
+        "methods": ["beam", "formulas"],
+        "designs": [
+            {"geometry.cantilever.length": "30 mm"},
+            {"geometry.cantilever.thickness": "1 mm", "label": "thick"},
+            {"geometry.cantilever.thickness": "-1 mm", "label": "bad"},
+            {"point_mass.position[2]": "{geometry.cantilever.height}", "label": "typo"},
+        ],
+        "overrides": {"point_mass.position": POSITION},
+    }
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def result_columns(row: dict) -> dict:
+    return {k: v for k, v in row.items() if not k.startswith("time_s_")}
+
+
+# --------------------------------------------------------------------------- parsing
+
+
+def test_table1_expands_to_the_papers_18_designs_in_order():
+    study = load_study(CASES / "table1.yaml")
+    assert study.methods == ("beam", "hex20", "formulas")
+    assert len(study.designs) == 18
+    for d, dims in zip(study.designs, analytic.TABLE1_DESIGNS_MM, strict=True):
+        case = load_case(study.base_path, design_overrides(study, d))
+        s, pm = case.geometry.cantilever, case.point_mass
+        got = (s.length * 1e3, s.width * 1e3, s.thickness * 1e3)
+        assert got == pytest.approx(dims, rel=1e-12)
+        assert pm.mass == pytest.approx(5e-3)
+        assert pm.position == pytest.approx((s.length - 5e-3, 0.0, s.thickness / 2), abs=1e-12)
+    assert study.designs[9].settings == {
+        "geometry.cantilever.length": "35 mm",
+        "geometry.cantilever.width": "20 mm",
+        "geometry.cantilever.thickness": "0.5 mm",
+    }
+
+
+def test_grid_is_the_cartesian_product_first_key_slowest(tmp_path):
+    study = parse_study(
+        {"base": str(L35), "vary": {"mesh.size": ["1 mm", "2 mm"], "modal.modes": [2, 3, 4]}}
+    )
+    got = [(d.settings["mesh.size"], d.settings["modal.modes"]) for d in study.designs]
+    assert got == [("1 mm", 2), ("1 mm", 3), ("1 mm", 4), ("2 mm", 2), ("2 mm", 3), ("2 mm", 4)]
+    assert study.methods == ("beam", "hex20", "formulas")
+    assert study.varied_keys == ("mesh.size", "modal.modes")
+
+
+@pytest.mark.parametrize(
+    ("raw", "key", "words"),
+    [
+        ({"vary": {"mesh.size": ["1 mm"]}}, "base", "required"),
+        (
+            {"base": "l35.yaml", "vary": {"mesh.size": ["1 mm"]}, "desings": []},
+            "desings",
+            "unknown",
+        ),
+        ({"base": "l35.yaml"}, "vary", "exactly one"),
+        ({"base": "l35.yaml", "vary": {"a": [1]}, "designs": [{"a": 1}]}, "vary", "exactly one"),
+        ({"base": "l35.yaml", "vary": {"mesh.size": "1 mm"}}, "vary.mesh.size", "list"),
+        ({"base": "l35.yaml", "vary": {"geometri.x": [1]}}, "vary.geometri.x", "section"),
+        ({"base": "l35.yaml", "vary": {"mesh..size": [1]}}, "vary.mesh..size", "key path"),
+        ({"base": "l35.yaml", "designs": [{}]}, "designs[0]", "at least one"),
+        ({"base": "l35.yaml", "designs": [{"mesh.size": 1}], "methods": ["fem"]}, "methods", ""),
+        ({"base": "missing.yaml", "vary": {"mesh.size": [1]}}, "base", "not valid"),
+    ],
+)
+def test_bad_study_files_name_the_key(raw, key, words):
+    with pytest.raises(CaseError) as err:
+        parse_study(raw, root=CASES)
+    assert err.value.key == key
+    assert words in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_placeholder_errors_fail_only_their_design(tmp_path):
+    study = load_study(tiny_study(tmp_path))
+    tasks = tasks_of(study)
+    assert [t.overrides is None for t in tasks] == [False, False, False, True]
+    assert tasks[3].error.startswith("designs[3].point_mass.position[2]: ")
+    assert "geometry.cantilever.height" in tasks[3].error
+    # common overrides first, then the design's own; placeholders resolved as text
+    assert tasks[0].overrides == (
+        'point_mass.position=["30 mm - 5 mm", "0 mm", "0.5 mm / 2"]',
+        'geometry.cantilever.length="30 mm"',
+    )
+
+
+# --------------------------------------------------------------------------- one design
+
+
+def test_run_design_formulas_are_the_analytic_functions():
+    row = run_design(L35, [], ["formulas"])
+    assert row["error"] == ""
+    assert row["f1_hz_eq26"] == pytest.approx(130.18, abs=0.01)
+    assert row["f1_hz_eq26_as_tabulated"] == pytest.approx(140.23, abs=0.01)
+    assert row["f1_hz_euler_bernoulli"] == pytest.approx(137.24, abs=0.01)
+    assert row["paper_model"] == 10
+    assert row["f1_hz_paper_fea"] == 138.95
+    # Eq. 23 band mean with the mass at 30 mm: 0.03897 at 0.1 Hz rising 9 % by 40 Hz
+    assert 0.0395 < row["S_j_band_mean_deg_s_per_G_s_eq23"] < 0.0405
+    assert row["meets_criterion_euler_bernoulli"] is True
+    assert row["f1_over_band_top_euler_bernoulli"] == pytest.approx(137.24 / 40, abs=1e-3)
+
+
+def test_run_design_reports_a_failing_method_and_keeps_the_others():
+    row = run_design(L35, ["point_mass.pinball_radius=0.01 mm", "mesh.size=2 mm"],
+                     ["hex20", "beam"])  # fmt: skip
+    assert row["error"].startswith("hex20: point_mass.pinball_radius: ")
+    assert "f1_hz_hex20" not in row
+    assert row["f1_hz_beam"] == pytest.approx(137.13, abs=0.05)
+
+
+def test_run_design_with_a_bad_value_returns_an_error_row():
+    row = run_design(L35, ["geometry.cantilever.thickness=-1 mm"], ["beam"])
+    assert row == {"error": "geometry.cantilever.thickness: must be greater than zero, got "
+                   "'-1 mm'."}  # fmt: skip
+
+
+def test_table1_formulas_reproduce_the_papers_eq26_column():
+    study = load_study(CASES / "table1.yaml")
+    for d, eq26 in zip(study.designs, analytic.TABLE1_EQ26_HZ, strict=True):
+        row = run_design(study.base_raw, design_overrides(study, d), ["formulas"])
+        assert row["f1_hz_eq26_as_tabulated"] == pytest.approx(eq26, rel=1e-4)
+        assert row["f1_hz_paper_eq26"] == eq26
+        assert row["paper_model"] == d.index
+
+
+# --------------------------------------------------------------------------- runners
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from dask.distributed import Client
+
+    from fem.study import local_cluster
+
+    c = local_cluster(2)
+    client = Client(c)
+    yield c, client
+    client.close()
+    c.close()
+
+
+def test_dask_and_serial_rows_are_identical(tmp_path, cluster):
+    study = load_study(tiny_study(tmp_path))
+    serial = run_serial(study)
+    dask = run_dask(study, client=cluster[1])
+    assert [result_columns(r) for r in dask] == [result_columns(r) for r in serial]
+    assert [r["design"] for r in dask] == [1, 2, 3, 4]
+    ok, thick, bad, typo = dask
+    assert ok["error"] == "" and thick["error"] == ""
+    assert bad["error"] == "geometry.cantilever.thickness: must be greater than zero, got '-1 mm'."
+    assert "placeholder" in typo["error"]
+    assert ok["f1_hz_beam"] == pytest.approx(ok["f1_hz_euler_bernoulli"], rel=3e-3)
+    assert ok["mass_x_mm"] == pytest.approx(25.0)
+    assert thick["f1_hz_beam"] == pytest.approx(thick["f1_hz_euler_bernoulli"], rel=1e-2)
+    write_study(tmp_path, study, dask)
+    md = (tmp_path / "study.md").read_text(encoding="utf-8")
+    assert "paper FEA (Hz)" in md and "| 3 (bad) |" in md
+    assert (tmp_path / "f1.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_study_end_to_end_on_a_running_scheduler(tmp_path, cluster, capsys):
+    path = tiny_study(tmp_path)
+    out = tmp_path / "out"
+    address = cluster[0].scheduler_address
+    assert main(["study", str(path), "--out", str(out), "--scheduler", address]) == 0
+    with open(out / "study.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    study = load_study(path)
+    assert list(rows[0]) == columns_of(study, [{"paper_model": 4}])
+    for col in ("f1_hz_beam", "f1_hz_eq26", "f1_hz_euler_bernoulli", "error"):
+        assert col in rows[0]
+    assert [r["label"] for r in rows] == ["1", "thick", "bad", "typo"]
+    assert math.isclose(float(rows[0]["f1_hz_beam"]), 181.28, abs_tol=0.05)
+    assert rows[0]["f1_hz_eq26"] and not rows[2]["f1_hz_eq26"] and rows[2]["error"]
+    assert "jerkfem study: tiny" in capsys.readouterr().out
+    assert sorted(p.name for p in out.iterdir()) == ["f1.png", "study.csv", "study.md"]
+
+
+def test_cli_study_bad_file_is_one_sentence(tmp_path, capsys):
+    path = tmp_path / "bad.yaml"
+    path.write_text(f"base: {L35}\n", encoding="utf-8")
+    assert main(["study", str(path), "--serial"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: vary: ") and "\n" not in err
