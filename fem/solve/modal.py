@@ -108,6 +108,7 @@ def solve_modal(
             vals, vecs = spla.eigsh(
                 K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
                 ncv=min(n - 1, max(2 * n_modes + 1, 24)),
+                v0=np.random.default_rng(0).standard_normal(n),  # reproducible runs
             )  # fmt: skip
         except spla.ArpackNoConvergence as exc:
             raise SolverError(
