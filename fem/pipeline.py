@@ -11,7 +11,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from fem import analytic
+from fem.errors import ModelError
+from fem.mesh.checks import mesh_warnings
 from fem.model import AXES, Model, build_model
+from fem.resources import check_factor_memory, check_mesh_size, rigid_body_modes
 from fem.sensor import (
     G_ACCEL,
     BandStats,
@@ -22,7 +25,7 @@ from fem.sensor import (
     sensitivities,
 )
 from fem.solve.harmonic import DampingModel, frequency_grid, full_transfer, modal_transfer
-from fem.solve.linalg import factorize
+from fem.solve.linalg import choose_backend, factorize
 from fem.solve.modal import ModalResult, factor_shifted, solve_modal
 from fem.solve.static import solve_static, solve_static_shifted
 
@@ -79,6 +82,7 @@ class Analysis:
     harmonic: HarmonicResult | None
     references: dict
     timings: dict[str, float] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
 
 def damping_model(spec) -> DampingModel:
@@ -140,18 +144,49 @@ def closed_form_references(case, modal: ModalResult | None = None) -> dict:
     return ref
 
 
-def analyse(case, echo: Callable[[str], None] | None = None, progress=None) -> Analysis:
-    """Run everything the case asks for and return the results as plain data."""
+def analyse(
+    case,
+    echo: Callable[[str], None] | None = None,
+    progress=None,
+    force: bool = False,
+    warn: Callable[[str], None] | None = None,
+) -> Analysis:
+    """Run everything the case asks for and return the results as plain data.
+
+    ``force`` skips the memory guard; ``warn`` receives each warning as it arises.
+    """
     st = Stages(echo)
+    warnings: list[str] = []
+
+    def _warn(msg: str) -> None:
+        warnings.append(msg)
+        if warn is not None:
+            warn(msg)
+
+    check_mesh_size(case, force)
     model = st.run("assemble model", build_model, case)
+    if model.mesh.cell_type != "line":
+        layers = None if case.mesh.file else case.mesh.thickness_layers
+        for msg in mesh_warnings(model.mesh, model.element, layers):
+            _warn(msg)
     shift_hz = case.modal.shift_hz
     shift = None if shift_hz is None else (2 * np.pi * shift_hz) ** 2
+    kind = "spd" if shift is None else "real_symmetric"
+    check_factor_memory(model.K, choose_backend(kind), force)
     lu_shift, sigma = st.run("factor K - sigma M", factor_shifted, model.K, model.M, shift)
     modal = st.run(
         "modal solve",
         solve_modal, model.K, model.M, case.modal.modes, model.influence, model.total_mass,
         sigma, "auto", 1e-12, lu_shift,
     )  # fmt: skip
+    rigid = rigid_body_modes(modal.eigenvalues, model.K, model.M)
+    if rigid.size:
+        freqs = ", ".join(f"{f:.3g} Hz" for f in modal.frequencies_hz[rigid])
+        raise ModelError(
+            f"the model is not fully constrained: {rigid.size} rigid-body or mechanism "
+            f"mode(s) ({freqs}); fix more of the structure (the 'fixed' set) or tie loose "
+            "parts and point masses to it."
+        )
     direction = case.harmonic.direction if case.harmonic else "z"
     d = AXES[direction]
     load_unit = -model.influence[:, d]  # per unit base acceleration along d
@@ -176,7 +211,7 @@ def analyse(case, echo: Callable[[str], None] | None = None, progress=None) -> A
             "harmonic sweep", _harmonic, case, model, modal, load_unit, static_unit, progress
         )
     refs = closed_form_references(case, modal)
-    return Analysis(case, model, modal, static, harmonic, refs, st.times)
+    return Analysis(case, model, modal, static, harmonic, refs, st.times, tuple(warnings))
 
 
 def _probe_frequencies(probes, modal: ModalResult) -> list[float]:

@@ -18,8 +18,19 @@ def register(sub) -> None:
 def run(args) -> int:
     from fem.case import load_case
     from fem.model import build_mesh
+    from fem.resources import check_mesh_size
 
     case = load_case(args.case, args.overrides)
+    check_mesh_size(case)
+    if case.mesh.element == "beam":
+        from fem.beam_model import build_beam_model
+
+        model = build_beam_model(case)
+        print(
+            f"{case.name}: valid; beam model with {model.mesh.n_cells} elements, "
+            f"{model.mesh.n_nodes} nodes, {model.n_dofs} DOFs."
+        )
+        return 0
     mesh = build_mesh(case)
     n_ref = 1 if case.point_mass is not None else 0
     n_dofs = 3 * (mesh.n_nodes - mesh.node_sets["fixed"].size) + 6 * n_ref

@@ -20,6 +20,11 @@ def register(sub) -> None:
     p.add_argument(
         "--out", type=Path, default=None, help="results directory (default: results/<case name>/)"
     )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="run even when the memory estimate says the factorization will not fit",
+    )
     p.set_defaults(func=run)
 
 
@@ -42,7 +47,7 @@ def run(args) -> int:
     sha = case_hash(args.case, args.overrides)
     out = args.out if args.out is not None else Path("results") / case.name
     echo(f"jerkfem {__version__}: {case.name} ({case.mesh.element}) -> {out}/")
-    an = analyse(case, echo=echo)
+    an = analyse(case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"))
     with staged_directory(out) as stage:
         data = write_outputs(an, stage, sha, echo=echo)
     print_modes(an)

@@ -1,7 +1,8 @@
 """Everything a run writes into its results directory, from an ``Analysis``.
 
-Files (see README "Outputs"): summary.json, modes.csv, modes.vtu, report.md and, with a
-harmonic section, frf.csv, probes.csv, calibration.csv, harmonic.vtu and PNG figures.
+Files (see README "Outputs"): summary.json, modes.csv, modes.vtu, report.md, report.html,
+mode_1.png ... (renderings of the first modes) and, with a harmonic section, frf.csv,
+probes.csv, calibration.csv, harmonic.vtu and PNG figures.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import numpy as np
 
 from fem import __version__, plot
 from fem.io.files import write_csv, write_json, write_vtu
+from fem.io.html_report import html_report
 from fem.io.report import markdown_report
 from fem.io.staging import write_text_atomic
 from fem.pipeline import Analysis
@@ -65,7 +67,7 @@ def summary(an: Analysis, case_sha256: str) -> dict:
         },
         "references": an.references,
         "paper": PAPER,
-        "timings_s": an.timings,
+        "warnings": list(an.warnings),
     }
     if m.point_mass is not None:
         out["model"]["point_mass"] = {
@@ -147,9 +149,45 @@ def write_outputs(an: Analysis, directory: Path, case_sha256: str, echo=None) ->
     if h is not None:
         _write_harmonic(an, d)
     write_text_atomic(d / "report.md", markdown_report(an, data))
-    write_json(d / "summary.json", data)
+    out = an.case.output
+    if out.plots and getattr(out, "render", True):
+        render_modes(an, d, getattr(out, "render_modes", 3), echo)
+    write_text_atomic(d / "report.html", html_report(an, data, d))
+    write_json(d / "timings.json", {"stages_s": an.timings})  # kept out of the summary:
+    write_json(d / "summary.json", data)  # two runs of one case give identical summaries
     echo(f"  wrote {len(list(d.iterdir()))} files")
     return data
+
+
+def render_modes(an: Analysis, d: Path, count: int, echo=None) -> list[Path]:
+    """``mode_1.png`` ... for the first ``count`` modes, rendered off-screen in a child
+    process (see :mod:`fem.render`); a machine that cannot render gets a warning line
+    through ``echo`` and no PNGs, never an error. Returns the files written."""
+    import tempfile
+
+    from fem.render import render_safely
+
+    echo = echo or (lambda s: None)
+    n = min(int(count), an.modal.frequencies_hz.size)
+    if n <= 0:
+        return []
+    with tempfile.TemporaryDirectory(prefix="jerkfem-modes-") as tmp:
+        vtu = d / "modes.vtu"
+        if not vtu.is_file():  # output.vtu is off: a private copy to render from
+            vtu = Path(tmp) / "modes.vtu"
+            shapes = an.model.node_displacements(an.modal.shapes[:, :n])
+            fields = {
+                f"mode_{i + 1}": shapes[:, :, i] / max(np.abs(shapes[:, :, i]).max(), 1e-300)
+                for i in range(n)
+            }
+            write_vtu(vtu, an.model.mesh, fields)
+        jobs = [
+            {"kind": "mode", "vtu": vtu, "mode": i + 1, "png": d / f"mode_{i + 1}.png",
+             "frequency_hz": float(an.modal.frequencies_hz[i])}
+            for i in range(n)
+        ]  # fmt: skip
+        results = render_safely(jobs, warn=lambda msg: echo(f"  warning: {msg}"))
+    return [Path(r["png"]) for r in results or () if r.get("ok")]
 
 
 def _write_harmonic(an: Analysis, d: Path) -> None:
