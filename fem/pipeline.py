@@ -3,12 +3,14 @@ harmonic -> sensor quantities. No files are written here (see ``fem.io.report``)
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from tqdm import tqdm
 
 from fem import analytic
 from fem.errors import ModelError
@@ -67,6 +69,7 @@ class HarmonicResult:
     tip_per_accel: np.ndarray  # complex (nf,), m per m/s^2
     theta_per_accel: np.ndarray  # complex (nf,), rad per m/s^2
     sensitivity: Sensitivity
+    bode: Sensitivity  # on a log-spaced grid too (modal method), for Bode plots
     band: BandStats
     probes: list[dict]
     probe_fields: dict[float, np.ndarray]  # probe frequency -> complex node displacement per G
@@ -153,8 +156,10 @@ def analyse(
 ) -> Analysis:
     """Run everything the case asks for and return the results as plain data.
 
-    ``force`` skips the memory guard; ``warn`` receives each warning as it arises.
+    ``force`` skips the memory guard; ``warn`` receives each warning as it arises;
+    ``progress`` (default: when ``echo`` is given) shows a bar for full harmonic solves.
     """
+    progress = echo is not None if progress is None else bool(progress)
     st = Stages(echo)
     warnings: list[str] = []
 
@@ -254,21 +259,33 @@ def _harmonic(case, model: Model, modal: ModalResult, load, static_unit, progres
             if damping.kind == "ratio"
             else " (full complex solve)"
         )
-        lu0 = factorize(model.K, symmetric=True, definite=True)
-
-        def transfer(f, project=R):
-            return full_transfer(
-                model.K, model.M, load, f, damping, project, progress=progress,
-                static_factorization=lu0,
-            )  # fmt: skip
-
         band_grid = freqs[(freqs >= band[0]) & (freqs <= band[1])]
         if band_grid.size < 2:
             band_grid = np.linspace(band[0], band[1], 5)
+        # every frequency any output needs, each solved once (the costly part)
+        wanted = np.unique(np.concatenate([freqs, band_grid, cal_f, probes_hz]))
+        lu0 = factorize(model.K, symmetric=True, definite=True)
+        with tqdm(total=wanted.size, desc="  full harmonic solves", unit="freq",
+                  file=sys.stderr, disable=not progress, leave=False) as bar:  # fmt: skip
+            solved = full_transfer(
+                model.K, model.M, load, wanted, damping, None, progress=bar.update,
+                static_factorization=lu0,
+            )  # fmt: skip
+        index = {float(f): i for i, f in enumerate(wanted)}
+
+        def transfer(f, project=R):
+            u = solved[[index[float(x)] for x in np.atleast_1d(f)]]
+            return u if project is None else np.asarray((project @ u.T).T)
+
     resp = transfer(freqs)
     tip_pa, theta_pa = resp[:, 0], resp[:, 1]
     gyro_mV = case.sensor.gyro_sensitivity * (np.pi / 180.0) * 1e3  # V/(rad/s) -> mV/(deg/s)
     sens = sensitivities(freqs, theta_pa, gyro_mV)
+    bode = sens
+    if h.method == "modal":
+        lo = max(min(band[0], 0.1), 1e-3)
+        bode_f = np.union1d(freqs[freqs > 0], np.geomspace(lo, h.range_hz[1], 300))
+        bode = sensitivities(bode_f, transfer(bode_f)[:, 1], gyro_mV)
     band_resp = transfer(band_grid)[:, 1]
     band_sens = sensitivities(band_grid, band_resp, gyro_mV)
     stats = band_statistics(band_grid, band_sens.S_j_deg_s_per_G_s, band)
@@ -303,7 +320,7 @@ def _harmonic(case, model: Model, modal: ModalResult, load, static_unit, progres
                 }
             )
     return HarmonicResult(
-        h.method, damping, note, freqs, levels, tip_pa, theta_pa, sens, stats, probe_rows,
+        h.method, damping, note, freqs, levels, tip_pa, theta_pa, sens, bode, stats, probe_rows,
         probe_fields, cal,
     )  # fmt: skip
 

@@ -24,7 +24,7 @@ def _save(fig, path: Path) -> None:
 
 def bode(path: Path, harmonic, modal_hz: np.ndarray, band_hz) -> None:
     """Bode magnitude (log-log) and phase of S_a and S_j (the paper's Figure 12)."""
-    s = harmonic.sensitivity
+    s = harmonic.bode
     f = s.freq_hz
     pos = f > 0
     fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
