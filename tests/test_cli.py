@@ -9,26 +9,11 @@ from pathlib import Path
 import meshio
 import numpy as np
 import pytest
+from conftest import SMALL_CASE
 
 from fem.cli import main
 
-SMALL = """\
-name: small
-geometry:
-  cantilever: {length: 20 mm, width: 6 mm, thickness: 0.5 mm}
-  base: {length: 2 mm, width: 6 mm, height: 2 mm}
-material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
-point_mass: {mass: 1 g, position: [17 mm, 0 mm, 0.25 mm], pinball_radius: 2 mm}
-mesh: {element: hex8i, size: 1 mm, thickness_layers: 1}
-modal: {modes: 4}
-harmonic:
-  range: [0 Hz, 600 Hz]
-  points: 61
-  damping: {ratio: 0.02}
-  probes: [1 Hz, 40 Hz, mode_1]
-calibration: {frequencies: [10 Hz, 40 Hz], accelerations: [0.5 G, 1 G]}
-output: {plots: true}
-"""
+SMALL = SMALL_CASE
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import yaml
+from conftest import SMALL_CASE
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -192,17 +193,7 @@ def test_nan_is_an_error_never_a_file(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-SMALL = """\
-name: small
-geometry:
-  cantilever: {length: 20 mm, width: 6 mm, thickness: 0.5 mm}
-  base: {length: 2 mm, width: 6 mm, height: 2 mm}
-material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
-point_mass: {mass: 1 g, position: [17 mm, 0 mm, 0.25 mm], pinball_radius: 2 mm}
-mesh: {element: hex8i, size: 1 mm}
-harmonic: {range: [0 Hz, 600 Hz], points: POINTS, damping: {ratio: 0.02}}
-calibration: {frequencies: [10 Hz, 40 Hz], accelerations: [0.5 G, 1 G]}
-"""
+SMALL = SMALL_CASE.replace("points: 61", "points: POINTS")
 
 
 def _run(case: Path, out: Path, **kw):
