@@ -24,7 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
-from fem.elements import hex8, hex8i, hex20
+from fem.elements import hex8, hex8i, hex20, tet10
 from fem.elements.hex8i import assemble_hex8i
 from fem.elements.isoparametric import assemble_isoparametric
 from fem.elements.quadrature import gauss_legendre_hex
@@ -32,7 +32,7 @@ from fem.errors import MeshError
 from fem.material import IsotropicMaterial
 from fem.mesh import Mesh
 
-SOLID_ELEMENTS = {"hex8": hex8, "hex8i": hex8i, "hex20": hex20}
+SOLID_ELEMENTS = {"hex8": hex8, "hex8i": hex8i, "hex20": hex20, "tet10": tet10}
 
 
 @dataclass(frozen=True)
@@ -106,7 +106,12 @@ def _greedy_colors(cells: np.ndarray, n_nodes: int):
             node_cells[fill[v]] = e
             fill[v] += 1
     color = -np.ones(n_cells, dtype=np.int64)
-    stamp = -np.ones(256, dtype=np.int64)
+    # a cell has at most nen * (max cells per node) neighbours, so fewer colours than that
+    # (tetrahedral meshes share a node among many more cells than hexahedral ones)
+    max_valence = 0
+    for v in range(n_nodes):
+        max_valence = max(max_valence, count[v + 1] - count[v])
+    stamp = -np.ones(nen * max_valence + 1, dtype=np.int64)
     n_colors = 0
     for e in range(n_cells):
         for a in range(nen):
@@ -143,7 +148,14 @@ def material_arrays(
 
 
 def _reference_data(module, order: int):
-    xi, w = gauss_legendre_hex(order)
+    """Quadrature points, shape values/derivatives and weights of an element's rule.
+
+    The rule comes from the element module's ``quadrature(order)`` when it has one
+    (tet10: ``order`` is the polynomial degree); hexahedra use the Gauss–Legendre
+    product rule with ``order`` points per direction.
+    """
+    rule = getattr(module, "quadrature", gauss_legendre_hex)
+    xi, w = rule(order)
     n, dn = module.shape_functions(xi)
     return xi, np.ascontiguousarray(n), np.ascontiguousarray(dn), w
 

@@ -16,7 +16,9 @@ contract (unknown keys are errors)::
       pinball_radius: 5 mm
       coupling: distributing        # distributing | rigid
       surface: top                  # top | bottom | all
-    mesh: {element: hex20, size: 1 mm, thickness_layers: 1}  # or file: meshes/NAME.msh
+    mesh: {element: hex20, size: 1 mm, thickness_layers: 1}  # or a mesh file:
+    # mesh: {file: meshes/NAME.msh, element: tet10, unit: mm,
+    #        sets: {fixed: FIXED, coupling: TOP, tip: {point: [35 mm, 0, 0.25 mm]}}}
     modal: {modes: 6, shift: null}
     static: {acceleration: 1 G}
     harmonic:                       # optional; range and damping are required inside
@@ -33,7 +35,7 @@ contract (unknown keys are errors)::
       gyroscope: {sensitivity: 5 mV/(deg/s), range: 250 deg/s, axis: y}
       band: [0.1 Hz, 40 Hz]
     calibration: {frequencies: [10 Hz, 20 Hz, 30 Hz, 40 Hz], accelerations: [0.1 G, ...]}
-    output: {vtu: true, plots: true}
+    output: {vtu: true, plots: true, render: true, render_modes: 3}
 
 Quantities are strings with units or bare SI numbers (see :mod:`fem.units`).  An
 optional key given as ``null`` takes its default.  Every error is a :class:`CaseError`
@@ -58,7 +60,12 @@ import yaml
 from fem.errors import CaseError
 from fem.units import G_ACCEL, parse_quantity, shown, to_mm
 
-ELEMENTS = ("hex8", "hex8i", "hex20", "beam")
+ELEMENTS = ("hex8", "hex8i", "hex20", "beam", "tet10")
+FILE_ELEMENTS = ("hex8", "hex8i", "hex20", "tet10")
+"""Elements a mesh file can hold (``mesh.file``); tet10 needs one."""
+SET_ROLES = ("fixed", "coupling", "tip", "strip", "base")
+"""The roles ``mesh.sets`` may name; strip and base select cells, the others nodes."""
+CELL_ROLES = ("strip", "base")
 COUPLINGS = ("distributing", "rigid")
 SURFACES = ("top", "bottom", "all")
 METHODS = ("modal", "full")
@@ -122,11 +129,38 @@ class PointMass:
 
 
 @dataclass(frozen=True)
+class SetSelector:
+    """One entry of ``mesh.sets``: a set name in the mesh file or a geometric selector.
+
+    ``kind`` is ``'name'`` (``name``), ``'plane'`` (nodes with coordinate ``axis``
+    (0, 1, 2) equal to ``value``), ``'box'`` (``box`` = (xmin, ymin, zmin, xmax, ymax,
+    zmax); nodes inside, or cells whose centre is inside) or ``'point'`` (the node
+    nearest ``point``). Lengths in m; ``tolerance`` None means 1e-5 of the model's
+    bounding-box diagonal. ``key`` is the case key path and ``text`` the selector as
+    written, both for messages.
+    """
+
+    key: str
+    kind: str
+    text: str
+    name: str | None = None
+    axis: int | None = None
+    value: float | None = None
+    box: tuple[float, float, float, float, float, float] | None = None
+    point: tuple[float, float, float] | None = None
+    tolerance: float | None = None
+
+
+@dataclass(frozen=True)
 class MeshSpec:
     """How to mesh: generated (``size`` etc. in m, all resolved) or read from ``file``.
 
     ``size_x``, ``size_y`` and ``base_size`` default to ``size``; with a ``file`` and no
-    ``size`` all four are ``None``.  ``file`` is stored exactly as written.
+    ``size`` all four are ``None``.  ``file`` is stored exactly as written (a relative
+    path is relative to the case file's folder).  With a file, ``unit`` is the length of
+    one file coordinate unit in m (0.001 for a file in mm) and ``sets`` pairs each role
+    in :data:`SET_ROLES` with its selectors (united); ``dict(sets)`` is the mapping (a
+    tuple keeps the case hashable).
     """
 
     element: str
@@ -136,6 +170,8 @@ class MeshSpec:
     thickness_layers: int
     base_size: float | None
     file: str | None
+    unit: float = 1.0
+    sets: tuple[tuple[str, tuple[SetSelector, ...]], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -205,10 +241,13 @@ class CalibrationSpec:
 
 @dataclass(frozen=True)
 class OutputSpec:
-    """Which optional output files to write."""
+    """Which optional output files to write (``render``: PNG renderings of the first
+    ``render_modes`` mode shapes, made when ``plots`` is on too)."""
 
     vtu: bool
     plots: bool
+    render: bool = True
+    render_modes: int = 3
 
 
 @dataclass(frozen=True)
@@ -689,7 +728,10 @@ def _parse_point_mass(value: Any, strip: Strip) -> PointMass | None:
 def _parse_mesh(value: Any) -> MeshSpec:
     """mesh: element plus either a size (generated mesh) or a file."""
     key = "mesh"
-    names = ("element", "size", "size_x", "size_y", "thickness_layers", "base_size", "file")
+    names = (
+        "element", "size", "size_x", "size_y", "thickness_layers", "base_size", "file",
+        "unit", "sets",
+    )  # fmt: skip
     m = _mapping(value, key, names, required=("element",))
     element = _choice(m["element"], _join(key, "element"), ELEMENTS)
     file = m.get("file")
@@ -697,6 +739,31 @@ def _parse_mesh(value: Any) -> MeshSpec:
         raise CaseError(
             "mesh.file", f"expected a mesh file path such as 'meshes/L35.msh', got {shown(file)}."
         )
+    unit: float = 1.0
+    sets: tuple[tuple[str, tuple[SetSelector, ...]], ...] = ()
+    if file is None:
+        for name in ("unit", "sets"):
+            if m.get(name) is not None:
+                raise CaseError(
+                    _join(key, name),
+                    "applies to a mesh file only; give mesh.file too, or remove "
+                    f"mesh.{name} (the generated mesh is in metres and has its own sets).",
+                )
+        if element == "tet10":
+            raise CaseError(
+                "mesh.element",
+                "tet10 needs a tetrahedral mesh file (mesh.file); the generated sensor mesh "
+                "is hexahedral: use hex20 or hex8i, or give mesh.file.",
+            )
+    elif element in FILE_ELEMENTS:
+        unit = _parse_mesh_unit(m.get("unit"))
+        if m.get("sets") is None:
+            raise CaseError(
+                "mesh.sets",
+                "required with mesh.file; name at least the fixed nodes and the tip, such as "
+                "{fixed: FIXED, tip: {point: [35 mm, 0 mm, 0.25 mm]}}.",
+            )
+        sets = tuple(_parse_sets(m["sets"], "mesh.sets").items())
     size = None
     if m.get("size") is not None:
         size = _positive(m["size"], "mesh.size", "length")
@@ -721,7 +788,105 @@ def _parse_mesh(value: Any) -> MeshSpec:
         thickness_layers=1 if layers is None else _int(layers, "mesh.thickness_layers", 1),
         base_size=sized("base_size"),
         file=file,
+        unit=unit,
+        sets=sets,
     )
+
+
+_PLANE = re.compile(r"\s*([xyzXYZ])\s*=\s*(\S.*?)\s*")
+_NUMBER = re.compile(r"\s*[-+]?\s*(\d|\.\d)")
+
+
+def _parse_mesh_unit(value: Any) -> float:
+    """mesh.unit: the length of one file coordinate unit (``mm``, ``1 mm``), in m."""
+    if value is None:
+        return 1.0
+    text = value if not isinstance(value, str) or _NUMBER.match(value) else f"1 {value}"
+    return _positive(text, "mesh.unit", "length")
+
+
+def _parse_sets(value: Any, key: str) -> dict[str, tuple[SetSelector, ...]]:
+    """mesh.sets: role -> a set name, a selector mapping, or a list of them (united)."""
+    m = _mapping(value, key, SET_ROLES, required=("fixed", "tip"))
+    out: dict[str, tuple[SetSelector, ...]] = {}
+    for role in SET_ROLES:
+        v = m.get(role)
+        rkey = _join(key, role)
+        if v is None:
+            if role in ("fixed", "tip"):
+                raise CaseError(rkey, "must name a set or give a selector, got null.")
+            continue
+        if isinstance(v, list):
+            items = _list(v, rkey, "set names or selectors")
+            out[role] = tuple(_parse_selector(x, _join(rkey, i), role) for i, x in enumerate(items))
+        else:
+            out[role] = (_parse_selector(v, rkey, role),)
+    return out
+
+
+def _parse_selector(value: Any, key: str, role: str) -> SetSelector:
+    """A set name (string; an integer is a gmsh physical tag) or {plane|box|point: ...}."""
+    example = (
+        "a cell set name such as STRIP or {box: [xmin, ymin, zmin, xmax, ymax, zmax]}"
+        if role in CELL_ROLES
+        else "a set name such as FIXED, {plane: 'x = 0'}, {box: [...]} or {point: [x, y, z]}"
+    )
+    if isinstance(value, int) and not isinstance(value, bool):
+        value = str(value)
+    if isinstance(value, str):
+        if not value.strip():
+            raise CaseError(key, f"expected {example}, got an empty string.")
+        return SetSelector(key=key, kind="name", text=repr(value), name=value)
+    if not isinstance(value, dict):
+        raise CaseError(key, f"expected {example}, got {shown(value)}.")
+    m = _mapping(value, key, ("plane", "box", "point", "tolerance"))
+    kinds = [k for k in ("plane", "box", "point") if m.get(k) is not None]
+    if len(kinds) != 1:
+        raise CaseError(
+            key,
+            f"give exactly one of plane, box or point, got {', '.join(kinds) or 'none'}.",
+        )
+    kind = kinds[0]
+    skey = _join(key, kind)
+    if role in CELL_ROLES and kind != "box":
+        raise CaseError(
+            skey,
+            f"mesh.sets.{role} selects cells, and a {kind} selects nodes; give {example}.",
+        )
+    tol = m.get("tolerance")
+    tolerance = None if tol is None else _positive(tol, _join(key, "tolerance"), "length")
+    raw = m[kind]
+    if kind == "plane":
+        match = _PLANE.fullmatch(raw) if isinstance(raw, str) else None
+        if match is None:
+            raise CaseError(
+                skey, f"expected a plane such as 'x = 0' or 'z = -9.75 mm', got {shown(raw)}."
+            )
+        axis = "xyz".index(match.group(1).lower())
+        rhs = match.group(2)
+        try:  # a plain zero needs no unit ('x = 0'); any other number does
+            coordinate = 0.0 if float(rhs) == 0.0 else parse_quantity(rhs, "length", skey)
+        except ValueError:
+            coordinate = parse_quantity(rhs, "length", skey)
+        return SetSelector(
+            key=key, kind="plane", text=f"{{plane: {shown(raw)}}}", axis=axis,
+            value=coordinate, tolerance=tolerance,
+        )  # fmt: skip
+    n = 6 if kind == "box" else 3
+    what = "lengths [xmin, ymin, zmin, xmax, ymax, zmax]" if n == 6 else "lengths [x, y, z]"
+    items = _list(raw, skey, what, length=n)
+    values = tuple(parse_quantity(x, "length", _join(skey, i)) for i, x in enumerate(items))
+    text = f"{{{kind}: [{', '.join(str(x) for x in items)}]}}"
+    if kind == "point":
+        return SetSelector(key=key, kind="point", text=text, point=values, tolerance=tolerance)
+    for d in range(3):
+        if values[d] > values[d + 3]:
+            raise CaseError(
+                skey,
+                f"the {'xyz'[d]} range of the box runs backwards ({shown(items[d])} > "
+                f"{shown(items[d + 3])}); give [xmin, ymin, zmin, xmax, ymax, zmax].",
+            )
+    return SetSelector(key=key, kind="box", text=text, box=values, tolerance=tolerance)
 
 
 def _parse_modal(value: Any) -> ModalSpec:
@@ -900,8 +1065,11 @@ def _parse_calibration(value: Any, harmonic: HarmonicSpec | None) -> Calibration
 
 def _parse_output(value: Any) -> OutputSpec:
     """output (defaults: everything on)."""
-    m = _optional_mapping(value, "output", ("vtu", "plots"))
+    m = _optional_mapping(value, "output", ("vtu", "plots", "render", "render_modes"))
+    modes = m.get("render_modes")
     return OutputSpec(
         vtu=_bool(m.get("vtu"), "output.vtu", True),
         plots=_bool(m.get("plots"), "output.plots", True),
+        render=_bool(m.get("render"), "output.render", True),
+        render_modes=3 if modes is None else _int(modes, "output.render_modes", 1),
     )

@@ -8,6 +8,7 @@ designer asks for (tip deflection, gyroscope rotation).
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -88,11 +89,12 @@ def coupling_candidates(mesh: Mesh, surface: str) -> np.ndarray:
 
 
 def mesh_file_path(case) -> Path:
-    """``mesh.file`` as a path; a relative one is relative to the case file's folder."""
+    """``mesh.file`` as an absolute path; a relative one is relative to the case file's
+    folder (messages then show where it was looked for)."""
     path = Path(case.mesh.file).expanduser()
-    if path.is_absolute():
-        return path
-    return Path(str(case.source)).parent / path
+    if not path.is_absolute():
+        path = Path(str(case.source)).parent.absolute() / path
+    return Path(os.path.normpath(path))
 
 
 def build_mesh(case) -> Mesh:
@@ -151,7 +153,8 @@ def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
         if imported:
             candidates, where = mesh.node_sets["coupling"], "mesh.sets.coupling"
         else:
-            candidates, where = coupling_candidates(mesh, p.surface), f"the strip's {p.surface} face"
+            candidates = coupling_candidates(mesh, p.surface)
+            where = f"the strip's {p.surface} face"
         nodes = pinball_nodes(mesh, candidates, pos, p.pinball_radius)
         if nodes.size == 0:
             raise CaseError(

@@ -164,6 +164,7 @@ def render_modes(an: Analysis, d: Path, count: int, echo=None) -> list[Path]:
     process (see :mod:`fem.render`); a machine that cannot render gets a warning line
     through ``echo`` and no PNGs, never an error. Returns the files written."""
     import tempfile
+    import time
 
     from fem.render import render_safely
 
@@ -186,8 +187,11 @@ def render_modes(an: Analysis, d: Path, count: int, echo=None) -> list[Path]:
              "frequency_hz": float(an.modal.frequencies_hz[i])}
             for i in range(n)
         ]  # fmt: skip
+        t0 = time.perf_counter()
         results = render_safely(jobs, warn=lambda msg: echo(f"  warning: {msg}"))
-    return [Path(r["png"]) for r in results or () if r.get("ok")]
+    done = [Path(r["png"]) for r in results or () if r.get("ok")]
+    echo(f"  render {len(done)} of {n} mode shapes: {time.perf_counter() - t0:.2f} s")
+    return done
 
 
 def _write_harmonic(an: Analysis, d: Path) -> None:

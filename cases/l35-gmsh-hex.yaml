@@ -1,0 +1,41 @@
+# The L-35 model of cases/l35.yaml on the gmsh hexahedral mesh made by meshes/make_l35.py
+# (20-node serendipity hexahedra, node for node the mesh jerkfem generates for l35.yaml,
+# so the frequencies agree to round-off). Sets are the file's physical groups.
+name: L-35-gmsh-hex
+geometry:
+  cantilever: {length: 35 mm, width: 20 mm, thickness: 0.5 mm}
+  base: {length: 5 mm, width: 20 mm, height: 10 mm}
+material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
+point_mass:
+  mass: 5 g
+  position: [30 mm, 0 mm, 0.25 mm]
+  inertia: null
+  pinball_radius: 5 mm
+  coupling: distributing
+  surface: top
+mesh:
+  file: ../meshes/l35-hex20.msh      # relative to this case file
+  element: hex20
+  unit: mm                           # the file's coordinates are millimetres
+  sets:
+    fixed: FIXED                     # physical surface: the base bottom face
+    coupling: TOP                    # the gyroscope couples to the strip's top face
+    tip: {point: [35 mm, 0 mm, 0.25 mm]}   # tip-deflection readout: the nearest node
+    strip: STRIP                     # physical volumes: material and base_material
+    base: BASE
+modal: {modes: 6}
+harmonic:
+  range: [0 Hz, 300 Hz]
+  points: 301
+  cluster: true
+  method: modal
+  direction: z
+  accelerations: [0.1 G, 0.25 G, 0.5 G, 0.75 G, 1.0 G, 1.25 G, 1.5 G, 1.75 G, 2.0 G]
+  damping: {ratio: 0.02}
+  probes: [1 Hz, 40 Hz, mode_1]
+sensor:
+  gyroscope: {sensitivity: 5 mV/(deg/s), range: 250 deg/s, axis: y}
+  band: [0.1 Hz, 40 Hz]
+calibration:
+  frequencies: [10 Hz, 20 Hz, 30 Hz, 40 Hz]
+  accelerations: [0.1 G, 0.25 G, 0.5 G, 0.75 G, 1.0 G, 1.25 G, 1.5 G, 1.75 G, 2.0 G]

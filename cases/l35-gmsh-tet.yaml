@@ -1,0 +1,41 @@
+# The L-35 model of cases/l35.yaml on the gmsh tetrahedral mesh made by meshes/make_l35.py
+# (10-node tetrahedra, 1 mm on the strip and 2.5 mm in the base, as CAD parts are usually
+# meshed). Sets are the file's physical groups.
+name: L-35-gmsh-tet
+geometry:
+  cantilever: {length: 35 mm, width: 20 mm, thickness: 0.5 mm}
+  base: {length: 5 mm, width: 20 mm, height: 10 mm}
+material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
+point_mass:
+  mass: 5 g
+  position: [30 mm, 0 mm, 0.25 mm]
+  inertia: null
+  pinball_radius: 5 mm
+  coupling: distributing
+  surface: top
+mesh:
+  file: ../meshes/l35-tet10.msh
+  element: tet10
+  unit: mm
+  sets:
+    fixed: FIXED
+    coupling: TOP
+    tip: {point: [35 mm, 0 mm, 0.25 mm]}
+    strip: STRIP
+    base: BASE
+modal: {modes: 6}
+harmonic:
+  range: [0 Hz, 300 Hz]
+  points: 301
+  cluster: true
+  method: modal
+  direction: z
+  accelerations: [0.1 G, 0.25 G, 0.5 G, 0.75 G, 1.0 G, 1.25 G, 1.5 G, 1.75 G, 2.0 G]
+  damping: {ratio: 0.02}
+  probes: [1 Hz, 40 Hz, mode_1]
+sensor:
+  gyroscope: {sensitivity: 5 mV/(deg/s), range: 250 deg/s, axis: y}
+  band: [0.1 Hz, 40 Hz]
+calibration:
+  frequencies: [10 Hz, 20 Hz, 30 Hz, 40 Hz]
+  accelerations: [0.1 G, 0.25 G, 0.5 G, 0.75 G, 1.0 G, 1.25 G, 1.5 G, 1.75 G, 2.0 G]

@@ -1,0 +1,138 @@
+"""``jerkfem render DIR``: re-render a mode shape or a harmonic response from saved results.
+
+Reads ``DIR/modes.vtu`` (``--mode N``, the default is mode 1) or ``DIR/harmonic.vtu``
+(``--probe FREQ``: the probe frequency nearest FREQ) and writes a PNG, off-screen, in a
+child process (see :mod:`fem.render`), so it works on machines without a display.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from fem.commands.common import echo
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "render",
+        help="render a mode shape or a probe response of a results directory to PNG",
+        description="Render a mode shape (from modes.vtu) or the harmonic response at a probe "
+        "frequency (from harmonic.vtu) of a results directory: deformed shape coloured by "
+        "displacement, undeformed outline. Off-screen; needs no display.",
+    )
+    p.add_argument("results", type=Path, metavar="DIR", help="results directory of a run")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--mode", type=int, default=None, metavar="N", help="mode number (1)")
+    which.add_argument(
+        "--probe", default=None, metavar="FREQ",
+        help="probe frequency, such as 40 or '139.1 Hz' (the nearest saved probe)",
+    )  # fmt: skip
+    p.add_argument(
+        "--scale", type=float, default=None, metavar="S",
+        help="deformation scale factor (default: largest displacement 12%% of the model size)",
+    )  # fmt: skip
+    p.add_argument(
+        "--camera", choices=("iso", "xy", "xz", "yz"), default="iso",
+        help="view: iso (default), or along an axis: xy (top), xz (side), yz (end)",
+    )  # fmt: skip
+    p.add_argument(
+        "--out", type=Path, default=None, metavar="PNG",
+        help="output file (default: DIR/mode_N.png or DIR/probe_<FREQ>Hz.png)",
+    )  # fmt: skip
+    p.set_defaults(func=run)
+
+
+def _point_data_names(vtu: Path) -> list[str]:
+    import meshio
+
+    from fem.errors import JerkfemError
+
+    try:
+        return list(meshio.read(vtu).point_data)
+    except Exception as exc:  # a damaged or foreign file
+        raise JerkfemError(
+            f"cannot read {str(vtu)!r} ({type(exc).__name__}); run the case again to rewrite it."
+        ) from None
+
+
+def _probe_frequency(text: str) -> float:
+    from fem.errors import CaseError
+    from fem.units import parse_quantity
+
+    value = text.strip()
+    if re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", value):
+        value += " Hz"
+    f = parse_quantity(value, "frequency", "--probe")
+    if f < 0:
+        raise CaseError("--probe", f"must be zero or more, got {text!r}.")
+    return f
+
+
+def run(args) -> int:
+    from fem.errors import CaseError, JerkfemError
+    from fem.render import probe_fields, render_safely
+
+    d = args.results
+    if not d.is_dir():
+        raise CaseError(
+            "DIR", f"{str(d)!r} is not a directory; give the results directory of a run."
+        )
+    if args.scale is not None and not args.scale > 0:
+        raise CaseError("--scale", f"must be a positive number, got {args.scale:g}.")
+    if args.probe is None:
+        mode = 1 if args.mode is None else args.mode
+        vtu = d / "modes.vtu"
+        if not vtu.is_file():
+            raise CaseError(
+                "DIR",
+                f"there is no modes.vtu in {str(d)!r}; run the case with output.vtu: true "
+                "(the default).",
+            )
+        have = sorted(
+            int(n.split("_")[1]) for n in _point_data_names(vtu) if re.fullmatch(r"mode_\d+", n)
+        )
+        if mode not in have:
+            raise CaseError(
+                "--mode",
+                f"{str(vtu)!r} holds modes {have[0]} to {have[-1]}, not {mode}; pick one of "
+                "those (modal.modes sets how many a run computes)."
+                if have
+                else f"{str(vtu)!r} holds no mode shapes; run the case again.",
+            )
+        png = args.out or d / f"mode_{mode}.png"
+        job = {"kind": "mode", "vtu": vtu, "mode": mode, "png": png}
+    else:
+        f = _probe_frequency(args.probe)
+        vtu = d / "harmonic.vtu"
+        if not vtu.is_file():
+            raise CaseError(
+                "--probe",
+                f"there is no harmonic.vtu in {str(d)!r}; probes need a harmonic section in "
+                "the case (and output.vtu: true).",
+            )
+        fields = probe_fields(_point_data_names(vtu))
+        if not fields:
+            raise CaseError("--probe", f"{str(vtu)!r} holds no probe fields; run the case again.")
+        nearest = min(fields, key=lambda x: abs(x - f))
+        if abs(nearest - f) > max(0.005 * nearest, 0.01):
+            listed = ", ".join(f"{x:g}" for x in sorted(fields))
+            raise CaseError(
+                "--probe",
+                f"there is no probe at {f:g} Hz; the run saved probes at {listed} Hz "
+                "(harmonic.probes sets them).",
+            )
+        png = args.out or d / f"probe_{nearest:g}Hz.png"
+        job = {"kind": "probe", "vtu": vtu, "frequency_hz": nearest, "png": png}
+    job.update(scale=args.scale, camera=args.camera)
+    if Path(png).parent and not Path(png).parent.is_dir():
+        raise CaseError("--out", f"the folder {str(Path(png).parent)!r} does not exist.")
+    warnings: list[str] = []
+    results = render_safely([job], warn=warnings.append)
+    if not results or not results[0].get("ok"):
+        raise JerkfemError(
+            "cannot render: " + (warnings[0] if warnings else "the renderer failed.")
+        )
+    echo(f"wrote {png} (deformation scale {results[0]['scale']:.4g})")
+    print(png)
+    return 0

@@ -1,0 +1,284 @@
+"""``report.html``: one self-contained page a person can open and send.
+
+Everything is inline: the CSS in a ``<style>`` element, every figure (mode renderings
+and their thumbnails, Bode plots, calibration curve) as a base64 ``data:`` URI, links
+only to anchors in the page. The tables are the Markdown report's (the ``*_rows``
+builders of :mod:`fem.io.report`), so both reports always show the same numbers.
+
+Sections: model summary, modes (table with thumbnails, then the renderings), closed-form
+comparison, static 1 G, harmonic response (Bode plots), probe amplitudes in the paper's
+Table 3 layout, calibration curve and fit, and the comparison with the paper.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from collections.abc import Sequence
+from pathlib import Path
+
+from fem import __version__
+from fem.io import report
+
+__all__ = ["html_report", "SECTIONS"]
+
+#: (anchor, heading) of the sections, in page order (those without data are left out)
+SECTIONS = (
+    ("model", "Model summary"),
+    ("modes", "Modes"),
+    ("closed-form", "Closed-form comparison"),
+    ("static", "Static 1 G"),
+    ("harmonic", "Harmonic response: Bode plots"),
+    ("table3", "Probe amplitudes (paper Table 3 layout)"),
+    ("calibration", "Calibration curve and fit"),
+    ("paper", "Comparison with the paper"),
+)
+
+_CSS = """
+body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; color: #222;
+       max-width: 1100px; margin: 2em auto; padding: 0 1em; line-height: 1.45; }
+h1 { font-size: 1.6em; border-bottom: 2px solid #3b6ea5; padding-bottom: .2em; }
+h2 { font-size: 1.25em; margin-top: 2em; color: #1d3f66; }
+nav { background: #f3f6fa; padding: .5em 1em; border-radius: 4px; font-size: .92em; }
+nav a { margin-right: 1.2em; color: #2a5d94; text-decoration: none; }
+table { border-collapse: collapse; margin: .8em 0; font-size: .92em; }
+th, td { border: 1px solid #ccd5e0; padding: .3em .6em; text-align: right; }
+th { background: #eef2f7; }
+td:first-child, th:first-child { text-align: left; }
+td.thumb { padding: 2px; text-align: center; }
+td.thumb img { width: 180px; display: block; }
+figure { margin: 1em 0; }
+figure img { max-width: 100%; border: 1px solid #e0e5ec; }
+figcaption { font-size: .9em; color: #555; }
+.meta, .note { color: #555; font-size: .9em; }
+.warn { background: #fff6e0; border-left: 4px solid #e0a800; padding: .4em .8em; }
+"""
+
+
+def _esc(value) -> str:
+    return html.escape(report.fmt(value))
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence], extra: Sequence[str] = ()) -> str:
+    """An HTML table; ``extra`` holds one pre-built HTML cell per row (thumbnails)."""
+    out = ["<table>", "<tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>"]
+    for i, row in enumerate(rows):
+        cells = "".join(f"<td>{_esc(v)}</td>" for v in row)
+        if extra:
+            cells += extra[i]
+        out.append(f"<tr>{cells}</tr>")
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def _data_uri(png: Path, width: int | None = None) -> str | None:
+    """The PNG as a data URI, optionally downscaled to ``width`` pixels (thumbnails)."""
+    if not png.is_file():
+        return None
+    raw = png.read_bytes()
+    if width is not None:
+        try:
+            from PIL import Image
+
+            with Image.open(io.BytesIO(raw)) as im:
+                if im.width > width:
+                    im = im.convert("RGB")
+                    im.thumbnail((width, width * im.height // im.width))
+                    buf = io.BytesIO()
+                    im.save(buf, format="PNG", optimize=True)
+                    raw = buf.getvalue()
+        except Exception:  # no Pillow or an unreadable PNG: embed it as it is
+            pass
+    return "data:image/png;base64," + base64.b64encode(raw).decode("ascii")
+
+
+def _figure(png: Path, caption: str, anchor: str | None = None) -> str:
+    uri = _data_uri(png)
+    if uri is None:
+        return f'<p class="note">({html.escape(caption)}: no figure was made.)</p>'
+    ident = f' id="{anchor}"' if anchor else ""
+    return (
+        f'<figure{ident}><img src="{uri}" alt="{html.escape(caption)}">'
+        f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+    )
+
+
+def _probe_value(data: dict, frequency_hz: float, key: str) -> float | None:
+    """A 1 G probe result at the probe nearest ``frequency_hz`` (within 2 %)."""
+    probes = [p for p in data.get("harmonic", {}).get("probes", []) if p["acceleration_g"] == 1]
+    if not probes:
+        return None
+    best = min(probes, key=lambda p: abs(p["frequency_hz"] - frequency_hz))
+    if abs(best["frequency_hz"] - frequency_hz) > 0.02 * max(frequency_hz, 1.0):
+        return None
+    return float(best[key])
+
+
+def _paper_rows(an, data: dict) -> report.Rows:
+    """This run against the paper's reported numbers (FE, experiment, formulas)."""
+    paper = data["paper"]
+    f1 = float(an.modal.frequencies_hz[0])
+    rows: list[list] = [
+        ["f1, paper FEA (ANSYS) (Hz)", f1, paper["f1_hz_fea"], report._pct(f1, paper["f1_hz_fea"])],
+        ["f1, paper Eq. 26 (Hz)", f1, paper["f1_hz_eq26"], report._pct(f1, paper["f1_hz_eq26"])],
+        ["f1, paper experiment (Hz)", f1, paper["f1_hz_experiment"],
+         report._pct(f1, paper["f1_hz_experiment"])],
+    ]  # fmt: skip
+    for label, freq, key, ref in (
+        ("tip deflection at 1 G, 1 Hz (mm)", 1.0, "tip_deflection_mm", "tip_deflection_mm_1g_1hz"),
+        ("angular velocity at 1 G, 1 Hz (deg/s)", 1.0, "angular_velocity_deg_s",
+         "angular_velocity_deg_s_1g_1hz"),
+        ("angular velocity at 1 G, 40 Hz (deg/s)", 40.0, "angular_velocity_deg_s",
+         "angular_velocity_deg_s_1g_40hz"),
+        ("angular velocity at 1 G, mode 1 (deg/s)", f1, "angular_velocity_deg_s",
+         "angular_velocity_deg_s_1g_139hz"),
+    ):  # fmt: skip
+        v = _probe_value(data, freq, key)
+        if v is not None:
+            rows.append([label, v, paper[ref], report._pct(v, paper[ref])])
+    if "sensitivity" in data:
+        sens, cal = data["sensitivity"], data["calibration"]
+        for label, v, ref in (
+            ("S_j band mean ((deg/s)/(G/s))", sens["S_j_band_mean_deg_s_per_G_s"],
+             "S_j_deg_s_per_G_s"),
+            ("S_j band mean (mV/(G/s))", sens["S_j_band_mean_mV_per_G_s"], "S_j_mV_per_G_s"),
+            ("max measurable jerk (G/s)", cal["max_jerk_G_s"], "max_jerk_G_s"),
+            ("calibration R^2", cal["r_squared"], "calibration_r_squared"),
+        ):  # fmt: skip
+            rows.append([label, v, paper[ref], report._pct(v, paper[ref])])
+    return ["quantity", "this run", "paper", "run vs paper"], rows
+
+
+def _model_section(an, data: dict) -> list[str]:
+    case, m = an.case, data["model"]
+    rows: list[list] = [
+        ["element", f"{m['element']} ({m['cell_type']})"],
+        ["elements", m["n_elements"]],
+        ["nodes", m["n_nodes"]],
+        ["free DOFs", m["n_dofs"]],
+        ["total mass (g)", m["total_mass_kg"] * 1e3],
+    ]
+    rows += [[f"mass of {k} (g)", v * 1e3] for k, v in m["part_masses_kg"].items()]
+    mesh_file = getattr(case.mesh, "file", None)
+    rows.insert(0, ["mesh", f"file {mesh_file}" if mesh_file else "generated strip + base"])
+    pm = m.get("point_mass")
+    if pm:
+        rows.append(["point mass coupling", f"{pm['coupling']}, {pm['coupled_nodes']} nodes"])
+    if "harmonic" in data:
+        rows.append(["harmonic sweep", report.harmonic_sentence(an)])
+    out = [
+        f"<p>{html.escape(report.model_sentence(data))}</p>",
+        _table(["quantity", "value"], rows),
+    ]
+    for w in getattr(an, "warnings", ()) or ():
+        out.append(f'<p class="warn">warning: {html.escape(str(w))}</p>')
+    return out
+
+
+def _modes_section(an, directory: Path) -> list[str]:
+    header, rows = report.mode_rows(an)
+    thumbs, figures = [], []
+    for row in rows:
+        k = int(row[0])
+        png = directory / f"mode_{k}.png"
+        uri = _data_uri(png, width=360)
+        if uri is None:
+            thumbs.append('<td class="thumb">–</td>')
+            continue
+        thumbs.append(
+            f'<td class="thumb"><a href="#mode-{k}"><img src="{uri}" alt="mode {k}"></a></td>'
+        )
+        figures.append(
+            _figure(png, f"Mode {k} at {float(row[1]):.2f} Hz: deformed shape coloured by "
+                    "displacement magnitude, undeformed outline in grey", f"mode-{k}")
+        )  # fmt: skip
+    out = [_table([*header, "shape"], rows, thumbs)]
+    if figures:
+        out += figures
+    else:
+        out.append('<p class="note">No mode renderings (output.render off, or no renderer).</p>')
+    return out
+
+
+def html_report(analysis, summary_data: dict, directory: str | Path) -> str:
+    """The HTML report of a run; figures are read from ``directory`` and embedded."""
+    an, data, d = analysis, summary_data, Path(directory)
+    case = an.case
+    title = f"jerkfem report: {case.name}"
+    present = {"model", "modes", "closed-form", "static", "paper"}
+    if an.harmonic is not None:
+        present |= {"harmonic", "table3", "calibration"}
+    nav = " ".join(f'<a href="#{a}">{html.escape(h)}</a>' for a, h in SECTIONS if a in present)
+    sha = data.get("case", {}).get("sha256", "")
+    body: list[str] = [
+        f"<h1>{html.escape(title)}</h1>",
+        f'<p class="meta">jerkfem {html.escape(__version__)}; case '
+        f"{html.escape(str(case.source))}{f' (sha256 {html.escape(sha[:12])}…)' if sha else ''}"
+        "</p>",
+        f"<nav>{nav}</nav>",
+    ]
+
+    def section(anchor: str, parts: list[str]) -> None:
+        heading = dict(SECTIONS)[anchor]
+        body.append(f'<h2 id="{anchor}">{html.escape(heading)}</h2>')
+        body.extend(parts)
+
+    section("model", _model_section(an, data))
+    section("modes", _modes_section(an, d))
+    section(
+        "closed-form",
+        [
+            "<p>The first natural frequency against the beam formulas (the paper's Eq. 26 "
+            "and exact Euler–Bernoulli solutions with the point mass).</p>",
+            _table(*report.frequency_rows(an)),
+        ],
+    )
+    section("static", [_table(*report.static_rows(an, data))])
+    h = an.harmonic
+    if h is not None:
+        section(
+            "harmonic",
+            [
+                f"<p>{html.escape(report.harmonic_sentence(an))}</p>",
+                _figure(d / "bode.png", "Bode diagrams of S_a and S_j (paper Figure 12)"),
+                _figure(
+                    d / "levels.png",
+                    "Tip deflection and angular velocity for each acceleration level (Fig. 11)",
+                ),
+            ],
+        )
+        section("table3", [_table(*report.probe_rows(an))])
+        cal = data["calibration"]
+        fit = [
+            ["slope (mV/(G/s))", cal["slope_mV_per_G_s"]],
+            ["intercept (mV)", cal["intercept_mV"]],
+            ["slope through the origin (mV/(G/s))", cal["slope_through_origin_mV_per_G_s"]],
+            ["R^2", cal["r_squared"]],
+            ["linearity (% of full scale)", cal["linearity_pct"]],
+            ["max measurable jerk (G/s)", cal["max_jerk_G_s"]],
+            ["calibration points", cal["n_points"]],
+        ]
+        section(
+            "calibration",
+            [
+                _figure(
+                    d / "calibration.png", "Output voltage against jerk with the fit (Fig. 14)"
+                ),
+                _table(["fit", "value"], fit),
+            ],
+        )
+    paper_parts = [_table(*_paper_rows(an, data))]
+    if h is not None:
+        paper_parts += [
+            _table(*report.sensitivity_rows(data)),
+            f"<p>{html.escape(report.sj_note(an))}</p>",
+        ]
+    section("paper", paper_parts)
+    return (
+        "<!DOCTYPE html>\n"
+        '<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        f"<title>{html.escape(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
+        + "\n".join(body)
+        + "\n</body>\n</html>\n"
+    )

@@ -1,0 +1,173 @@
+"""Off-screen rendering and the HTML report: a small run renders its first modes into
+non-blank PNGs (in a child process, so a missing OpenGL cannot crash the tests),
+``jerkfem render`` re-renders from the saved files, a crashing renderer is a warning,
+and report.html is one self-contained file."""
+
+from __future__ import annotations
+
+import re
+import signal
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fem.render
+from fem.cli import main
+from fem.io.html_report import SECTIONS
+from fem.render import headless_environment, render_safely
+
+SMALL = """\
+name: small-render
+geometry:
+  cantilever: {length: 20 mm, width: 6 mm, thickness: 0.5 mm}
+  base: {length: 2 mm, width: 6 mm, height: 2 mm}
+material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
+point_mass: {mass: 1 g, position: [17 mm, 0 mm, 0.25 mm], pinball_radius: 2 mm}
+mesh: {element: hex8i, size: 1 mm, thickness_layers: 1}
+modal: {modes: 4}
+harmonic:
+  range: [0 Hz, 600 Hz]
+  points: 41
+  damping: {ratio: 0.02}
+  probes: [1 Hz, 40 Hz, mode_1]
+calibration: {frequencies: [10 Hz, 40 Hz], accelerations: [0.5 G, 1 G]}
+output: {render_modes: 2}
+"""
+
+
+def image_stats(png: Path) -> tuple[float, int]:
+    """(fraction of pixels unlike the top-left background pixel, distinct colours)."""
+    from PIL import Image
+
+    with Image.open(png) as im:
+        a = np.asarray(im.convert("RGB"), dtype=np.int16)
+    differs = np.abs(a - a[0, 0]).sum(axis=2) > 30
+    q = a.reshape(-1, 3) // 8
+    colours = np.unique(q[:, 0] * 1024 + q[:, 1] * 32 + q[:, 2]).size
+    return float(differs.mean()), int(colours)
+
+
+def assert_not_blank(png: Path) -> None:
+    assert png.is_file() and png.stat().st_size > 5000, png
+    frac, colours = image_stats(png)
+    assert frac > 0.02, f"{png.name}: only {frac:.1%} of the pixels differ from the background"
+    assert colours > 20, f"{png.name}: only {colours} distinct colours"
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("render")
+    case = d / "small.yaml"
+    case.write_text(SMALL)
+    out = d / "out"
+    code = main(["run", str(case), "--out", str(out)])
+    assert code == 0
+    return out
+
+
+def test_run_renders_the_first_modes_into_non_blank_pngs(small_run: Path) -> None:
+    for k in (1, 2):
+        assert_not_blank(small_run / f"mode_{k}.png")
+    assert not (small_run / "mode_3.png").exists()  # output.render_modes: 2
+
+
+def test_render_command_re_renders_a_mode_and_a_probe(small_run: Path, tmp_path: Path, capsys):
+    png = tmp_path / "m3.png"
+    assert main(["render", str(small_run), "--mode", "3", "--camera", "xz", "--out", str(png)]) == 0
+    assert_not_blank(png)
+    assert main(["render", str(small_run), "--probe", "40 Hz", "--scale", "50"]) == 0
+    assert_not_blank(small_run / "probe_40Hz.png")
+    assert "probe_40Hz.png" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["--mode", "9"], "--mode: "),
+        (["--probe", "100"], "saved probes at 1, 40,"),
+        (["--probe", "fast"], "--probe: "),
+        (["--scale", "0"], "--scale: "),
+    ],
+)
+def test_render_command_bad_input_is_one_sentence(small_run: Path, capsys, argv, fragment):
+    assert main(["render", str(small_run), *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and fragment in err and "\n" not in err
+
+
+def test_render_command_without_results(tmp_path: Path, capsys) -> None:
+    assert main(["render", str(tmp_path / "none")]) == 2
+    assert "not a directory" in capsys.readouterr().err
+    assert main(["render", str(tmp_path)]) == 2
+    assert "no modes.vtu" in capsys.readouterr().err
+
+
+def test_a_crashing_renderer_is_a_warning_not_an_error(small_run, tmp_path, monkeypatch):
+    crash = [sys.executable, "-c", "import os, signal; os.kill(os.getpid(), signal.SIGSEGV)"]
+    monkeypatch.setattr(fem.render, "_child_command", lambda spec: crash)
+    warnings: list[str] = []
+    job = {"kind": "mode", "vtu": small_run / "modes.vtu", "mode": 1, "png": tmp_path / "x.png"}
+    assert render_safely([job], warn=warnings.append) is None
+    assert len(warnings) == 1 and "SIGSEGV" in warnings[0] and "libegl1" in warnings[0]
+    assert not (tmp_path / "x.png").exists()
+    # jerkfem run carries on without the PNGs, and says so once
+    out = tmp_path / "out"
+    (tmp_path / "c.yaml").write_text(SMALL.replace("points: 41", "points: 11"))
+    assert main(["run", str(tmp_path / "c.yaml"), "--out", str(out)]) == 0
+    assert (out / "report.html").is_file() and not list(out.glob("mode_*.png"))
+
+
+def test_without_egl_the_child_may_crash_but_the_parent_survives(small_run, tmp_path, monkeypatch):
+    """No EGL vendor library: VTK segfaults (unless OSMesa is installed); we get None."""
+    monkeypatch.setenv("__EGL_VENDOR_LIBRARY_FILENAMES", str(tmp_path / "none.json"))
+    monkeypatch.delenv("DISPLAY", raising=False)
+    warnings: list[str] = []
+    job = {"kind": "mode", "vtu": small_run / "modes.vtu", "mode": 1, "png": tmp_path / "y.png"}
+    result = render_safely([job], warn=warnings.append, timeout=120)
+    if result is None:
+        assert warnings and "renderer" in warnings[0]
+    else:  # an OSMesa fallback rendered it
+        assert result[0]["ok"]
+        assert_not_blank(tmp_path / "y.png")
+
+
+def test_headless_environment_asks_for_egl_only_without_a_display() -> None:
+    assert headless_environment({})["VTK_DEFAULT_OPENGL_WINDOW"] == "vtkEGLRenderWindow"
+    assert "VTK_DEFAULT_OPENGL_WINDOW" not in headless_environment({"DISPLAY": ":0"})
+    keep = {"VTK_DEFAULT_OPENGL_WINDOW": "vtkOSOpenGLRenderWindow"}
+    assert headless_environment(keep)["VTK_DEFAULT_OPENGL_WINDOW"] == "vtkOSOpenGLRenderWindow"
+    assert signal.SIGSEGV  # the crash the wrapper exists for
+
+
+def test_render_off_writes_no_pngs_but_the_html_report(tmp_path: Path) -> None:
+    case = tmp_path / "c.yaml"
+    case.write_text(SMALL.replace("output: {render_modes: 2}", "output: {render: false}"))
+    out = tmp_path / "out"
+    assert main(["run", str(case), "--out", str(out), "--set", "harmonic=null"]) == 0
+    assert not list(out.glob("mode_*.png"))
+    text = (out / "report.html").read_text(encoding="utf-8")
+    assert 'id="modes"' in text and 'id="harmonic"' not in text
+
+
+def test_html_report_is_self_contained_with_every_section(small_run: Path) -> None:
+    import json
+
+    text = (small_run / "report.html").read_text(encoding="utf-8")
+    assert text.startswith("<!DOCTYPE html>") and text.rstrip().endswith("</html>")
+    # every src/href is a data: URI or an in-page anchor; no external stylesheet or script
+    for attr, value in re.findall(r'\b(src|href)\s*=\s*"([^"]*)"', text):
+        assert value.startswith("data:image/png;base64,") or value.startswith("#"), (attr, value)
+        if value.startswith("#"):
+            assert f'id="{value[1:]}"' in text, value
+    assert "<link" not in text and "<script" not in text and "url(" not in text
+    for anchor, heading in SECTIONS:
+        assert f'<h2 id="{anchor}">{heading}</h2>' in text
+    summary = json.loads((small_run / "summary.json").read_text())
+    f1 = summary["modal"]["frequencies_hz"][0]
+    assert f"{f1:.5g}" in text
+    assert text.count('<td class="thumb"><a href="#mode-') == 2
+    assert len(re.findall(r'src="data:image/png;base64,', text)) >= 2 + 2 + 3  # thumbs, modes,
+    # Bode, levels, calibration; and the Table 3 layout's column headings
+    assert "U_tip (mm) @ 40 Hz" in text and "Omega (deg/s) @ 1 Hz" in text
