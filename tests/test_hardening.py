@@ -248,3 +248,15 @@ def test_two_runs_give_identical_summaries(tmp_path):
     a, b = (json.loads((o / "summary.json").read_text()) for o in outs)
     assert a == b
     assert a["jerkfem_version"] and len(a["case"]["sha256"]) == 64
+
+
+def test_under_constrained_imported_model_is_reported(tmp_path, capsys):
+    """Fixing a single node of an imported mesh leaves three rigid rotations: found by the
+    eigen solve and reported as such, not returned as 'modes'."""
+    code = main(["run", str(ROOT / "cases/l35-gmsh-hex.yaml"), "--out", str(tmp_path / "o"),
+                 "--set", "mesh.sets.fixed={point: [-5 mm, 0 mm, -9.75 mm]}",
+                 "--set", "harmonic=null"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert "not fully constrained" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
