@@ -142,7 +142,6 @@ def test_l35_modal_sweep_at_0_and_1_hz_equals_the_static_solve(l35):
     assert abs(h[1, 0]) == pytest.approx(abs(theta_static), rel=1e-4)  # (1 Hz / 138 Hz)^2
 
 
-@pytest.mark.slow
 def test_l35_modal_and_full_agree_below_08_f1(l35):
     """Modal superposition (viscous zeta = 0.02, 6 modes + static residual) against direct
     complex solves (eta = 2 zeta) on the full L-35 model, at 0.15, 0.45 and 0.75 f1."""
