@@ -12,29 +12,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SMALL_CASE
 
 import fem.render
 from fem.cli import main
 from fem.io.html_report import SECTIONS
 from fem.render import headless_environment, render_safely
 
-SMALL = """\
-name: small-render
-geometry:
-  cantilever: {length: 20 mm, width: 6 mm, thickness: 0.5 mm}
-  base: {length: 2 mm, width: 6 mm, height: 2 mm}
-material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
-point_mass: {mass: 1 g, position: [17 mm, 0 mm, 0.25 mm], pinball_radius: 2 mm}
-mesh: {element: hex8i, size: 1 mm, thickness_layers: 1}
-modal: {modes: 4}
-harmonic:
-  range: [0 Hz, 600 Hz]
-  points: 41
-  damping: {ratio: 0.02}
-  probes: [1 Hz, 40 Hz, mode_1]
-calibration: {frequencies: [10 Hz, 40 Hz], accelerations: [0.5 G, 1 G]}
-output: {render_modes: 2}
-"""
+SMALL = (
+    SMALL_CASE.replace("name: small", "name: small-render")
+    .replace("points: 61", "points: 41")
+    .replace("output: {plots: true}", "output: {render_modes: 2}")
+)
 
 
 def image_stats(png: Path) -> tuple[float, int]:

@@ -39,11 +39,13 @@ STIFFNESS_ORDER = 3
 REDUCED_STIFFNESS_ORDER = 2
 MASS_ORDER = 3
 
-_EDGES = np.array(
-    [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4], [0, 4], [1, 5], [2, 6], [3, 7]]
-)
-EDGES = _EDGES
-REFERENCE_NODES = np.vstack([_CORNERS, 0.5 * (_CORNERS[_EDGES[:, 0]] + _CORNERS[_EDGES[:, 1]])])
+#: corner pairs of the edges of midside nodes 8..19 (VTK order)
+EDGES = np.array(
+    [[0, 1], [1, 2], [2, 3], [3, 0], [4, 5], [5, 6], [6, 7], [7, 4],
+     [0, 4], [1, 5], [2, 6], [3, 7]],
+    dtype=np.int64,
+)  # fmt: skip
+REFERENCE_NODES = np.vstack([_CORNERS, 0.5 * (_CORNERS[EDGES[:, 0]] + _CORNERS[EDGES[:, 1]])])
 
 
 def shape_functions(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

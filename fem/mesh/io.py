@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from fem.elements import hex20, tet10
 from fem.errors import CaseError, MeshError
 from fem.mesh.types import Mesh
 
@@ -87,25 +88,7 @@ _FIX_FOR = {
 }
 
 #: corner pairs of the edges behind each midside node, by cell type (VTK order)
-_MIDSIDE_EDGES = {
-    "hexahedron20": np.array(
-        [
-            [0, 1],
-            [1, 2],
-            [2, 3],
-            [3, 0],
-            [4, 5],
-            [5, 6],
-            [6, 7],
-            [7, 4],
-            [0, 4],
-            [1, 5],
-            [2, 6],
-            [3, 7],
-        ]
-    ),  # fmt: skip
-    "tetra10": np.array([[0, 1], [1, 2], [0, 2], [0, 3], [1, 3], [2, 3]]),
-}
+_MIDSIDE_EDGES = {"hexahedron20": hex20.EDGES, "tetra10": tet10.EDGES}
 
 #: the faces of each volume cell type: (corner nodes, all face nodes), VTK order
 _FACES = {

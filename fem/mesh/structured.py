@@ -25,6 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from fem.elements import hex20
 from fem.errors import MeshError
 from fem.mesh.types import Mesh
 
@@ -60,23 +61,7 @@ HEX8_CORNER_OFFSETS = np.array(
 )
 
 #: corner pairs of the 12 edges; row e is the edge of hex20 local node 8 + e
-HEX20_EDGES = np.array(
-    [
-        [0, 1],
-        [1, 2],
-        [2, 3],
-        [3, 0],
-        [4, 5],
-        [5, 6],
-        [6, 7],
-        [7, 4],
-        [0, 4],
-        [1, 5],
-        [2, 6],
-        [3, 7],
-    ],
-    dtype=np.int64,
-)
+HEX20_EDGES = hex20.EDGES
 
 #: the 6 faces of a hexahedron as corner quadruples (outward normal, right-handed)
 _HEX_FACES = np.array(
