@@ -37,13 +37,17 @@ SOLID_ELEMENTS = {"hex8": hex8, "hex8i": hex8i, "hex20": hex20, "tet10": tet10}
 
 @dataclass(frozen=True)
 class Pattern:
-    """Node-level CSR pattern (sorted) and its DOF-level expansion."""
+    """Node-level CSR pattern (sorted) and its DOF-level expansions: full 3x3 node blocks
+    for K, and only the block diagonals for M (an isotropic mass couples u_i with u_i
+    only), so M stores a third of K's entries and has index arrays of its own."""
 
     node_indptr: np.ndarray
     node_indices: np.ndarray
     indptr: np.ndarray
     indices: np.ndarray
     n_dofs: int
+    m_indptr: np.ndarray
+    m_indices: np.ndarray
 
 
 def node_pattern(cells: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -59,7 +63,25 @@ def node_pattern(cells: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarra
 
 
 @njit(cache=True)
-def _expand_pattern(node_indptr: np.ndarray, node_indices: np.ndarray, index_dtype_max: int):
+def _expand_mass_pattern(node_indptr: np.ndarray, node_indices: np.ndarray):
+    """Row 3r+i holds columns 3c+i of r's neighbours c, at 3 p_r + i n_r + k."""
+    n_nodes = node_indptr.shape[0] - 1
+    indptr = np.empty(3 * n_nodes + 1, dtype=np.int64)
+    indices = np.empty(3 * node_indptr[-1], dtype=np.int64)
+    indptr[0] = 0
+    for r in range(n_nodes):
+        p = node_indptr[r]
+        nr = node_indptr[r + 1] - p
+        for i in range(3):
+            start = 3 * p + i * nr
+            indptr[3 * r + i + 1] = start + nr
+            for k in range(nr):
+                indices[start + k] = 3 * node_indices[p + k] + i
+    return indptr, indices
+
+
+@njit(cache=True)
+def _expand_pattern(node_indptr: np.ndarray, node_indices: np.ndarray):
     n_nodes = node_indptr.shape[0] - 1
     nnz = 9 * node_indptr[-1]
     indptr = np.empty(3 * n_nodes + 1, dtype=np.int64)
@@ -81,11 +103,12 @@ def _expand_pattern(node_indptr: np.ndarray, node_indices: np.ndarray, index_dty
 def build_pattern(cells: np.ndarray, n_nodes: int) -> Pattern:
     """Node and DOF CSR patterns for 3 DOFs a node."""
     node_indptr, node_indices = node_pattern(cells, n_nodes)
-    indptr, indices = _expand_pattern(node_indptr, node_indices, np.iinfo(np.int32).max)
+    indptr, indices = _expand_pattern(node_indptr, node_indices)
+    m_indptr, m_indices = _expand_mass_pattern(node_indptr, node_indices)
     if indices.size < np.iinfo(np.int32).max:
-        indptr = indptr.astype(np.int32)
-        indices = indices.astype(np.int32)
-    return Pattern(node_indptr, node_indices, indptr, indices, 3 * n_nodes)
+        indptr, indices = indptr.astype(np.int32), indices.astype(np.int32)
+        m_indptr, m_indices = m_indptr.astype(np.int32), m_indices.astype(np.int32)
+    return Pattern(node_indptr, node_indices, indptr, indices, 3 * n_nodes, m_indptr, m_indices)
 
 
 @njit(cache=True)
@@ -196,7 +219,7 @@ def assemble(
     pattern = pattern or build_pattern(cells, mesh.n_nodes)
     color_ptr, color_elems = color_cells(cells, mesh.n_nodes)
     kdata = np.zeros(pattern.indices.size)
-    mdata = np.zeros(pattern.indices.size)
+    mdata = np.zeros(pattern.m_indices.size)
     min_det = np.empty(n_cells)
     if element == "hex8i":
         xi, n, dn, w = _reference_data(hex8, hex8i.STIFFNESS_ORDER)
@@ -228,7 +251,7 @@ def assemble(
         )
     shape = (pattern.n_dofs, pattern.n_dofs)
     K = sp.csr_matrix((kdata, pattern.indices, pattern.indptr), shape=shape)
-    M = sp.csr_matrix((mdata, pattern.indices, pattern.indptr), shape=shape)
+    M = sp.csr_matrix((mdata, pattern.m_indices, pattern.m_indptr), shape=shape)
     if lumped:
         M = sp.csr_matrix(sp.diags(M.diagonal()))
     return K, M

@@ -125,3 +125,17 @@ def test_two_materials_are_assigned_per_cell():
     _, M = assemble(mesh, "hex8", [STEEL, soft], material_id=np.array([0, 1]))
     r = rigid_translation(M.shape[0], 2)
     assert r @ (M @ r) == pytest.approx(7800.0 + 1000.0, rel=1e-12)
+
+
+def test_mass_has_its_own_block_diagonal_pattern():
+    """M stores only the u_i-u_i couplings (a third of K's entries) in index arrays of its
+    own, so changing one matrix's structure can never corrupt the other."""
+    mesh = box_mesh(2.0, 1.0, 1.0, 2, 2, 1, "hexahedron20")
+    K, M = assemble(mesh, "hex20", [STEEL])
+    assert M.nnz * 3 == K.nnz
+    assert not np.shares_memory(K.indices, M.indices)
+    dense = M.toarray()
+    M.eliminate_zeros()
+    assert np.array_equal(M.toarray(), dense)
+    rows, cols = M.nonzero()
+    assert np.all(rows % 3 == cols % 3)

@@ -147,7 +147,8 @@ def scatter_element(
     kdata: np.ndarray,
     mdata: np.ndarray,
 ) -> None:
-    """Add an element stiffness (3n x 3n) and scalar mass (n x n) into global CSR data."""
+    """Add an element stiffness (3n x 3n) and scalar mass (n x n) into global CSR data
+    (K: full 3x3 node blocks; M: block diagonals only, see ``fem.assembly.Pattern``)."""
     n = nodes.shape[0]
     for a in range(n):
         r = nodes[a]
@@ -161,4 +162,4 @@ def scatter_element(
                 row = base + 3 * i * nr + 3 * k
                 for j in range(3):
                     kdata[row + j] += ke[3 * a + i, 3 * b + j]
-                mdata[row + i] += m
+                mdata[3 * p + i * nr + k] += m
