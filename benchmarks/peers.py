@@ -1,0 +1,631 @@
+"""Benchmark: jerkfem against CalculiX and scikit-fem on the same L-35 meshes.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/peers.py [--meshes 1mm 0.5mm ...] [--no-ccx] [--no-skfem]
+        [--backends superlu pardiso mumps cholmod] [--skip-backends] [--json FILE]
+
+Meshes are the L-35 case (``cases/l35.yaml``) with overrides; names are
+``<size>`` or ``<size>x<layers>`` (``1mm`` is the paper's mesh, ``0.35mmx2`` has 2
+thickness layers). Every measurement runs in a fresh subprocess (this script re-invoked
+with ``--worker``) so that peak memory is per measurement: the worker reports
+``ru_maxrss`` of itself (jerkfem, scikit-fem) or of its child (``ccx``).
+
+Columns:
+
+* **CalculiX** (``ccx`` 2.20 from Debian ``calculix-ccx``; the script writes the deck):
+  the same nodes and C3D20R elements, the base bottom fixed, the 5 g point mass on a
+  DCOUP3D *DISTRIBUTING COUPLING over the same pinball nodes (DESIGN.md: *COUPLING +
+  *DISTRIBUTING ignores a *MASS), *FREQUENCY for six modes, then *STEADY STATE
+  DYNAMICS 0-300 Hz with 2 % modal damping, the 1 G base acceleration as *DLOAD GRAV
+  plus a *CLOAD -m a on the mass node (GRAV does not load a *MASS). Wall time of the
+  two-step job and of a *FREQUENCY-only job, the frequencies, and the 1 Hz tip response.
+* **scikit-fem**: assembly of K and M (``ElementHexS2``, 3x3x3 Gauss like jerkfem) on
+  the same mesh, then the same six-mode shift-invert eigen solve (scipy ``eigsh``, whose
+  default is SuperLU) on the matrices reduced with jerkfem's constraints and point mass.
+* **jerkfem**: assembly, factorization of K - sigma M and the six-mode solve (per
+  backend), a 601-frequency x 9-level modal sweep, and the whole ``jerkfem run`` CLI
+  (modal + harmonic + calibration + all files) with a warm numba cache.
+
+Ratios are peer time / jerkfem time. If ``ccx`` is missing the script says how to
+install it and skips that column.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+CASE = REPO / "cases" / "l35.yaml"
+DEFAULT_MESHES = ["1mm", "0.5mm", "0.35mmx2"]
+G = 9.80665
+#: scikit-fem MeshHex1 corner k is VTK corner SKFEM_FROM_VTK[k] (as benchmarks/assembly.py)
+SKFEM_FROM_VTK = np.array([0, 4, 3, 1, 7, 5, 2, 6])
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def mesh_overrides(name: str) -> list[str]:
+    """``0.35mmx2`` -> mesh.size and mesh.thickness_layers overrides; a ``bSIZE`` suffix
+    (``0.2mmx2b1``) sets mesh.base_size in mm (the z-division of the base block), and
+    ``bnone`` removes the base (the strip's root face clamped); ``-nomass`` drops the
+    point mass."""
+    nomass = name.endswith("-nomass")
+    m = re.fullmatch(r"([0-9.]+)mm(?:x(\d+))?(?:b([0-9.]+|none))?", name.removesuffix("-nomass"))
+    if not m:
+        raise SystemExit(
+            f"mesh name {name!r}: write it as SIZEmm[xLAYERS][bBASESIZE], e.g. 0.5mmx2 or 0.2mmx2b1"
+        )
+    layers = int(m.group(2) or 1)
+    out = [f"mesh.size={m.group(1)} mm", f"mesh.thickness_layers={layers}"]
+    if m.group(3) == "none":
+        out.append("geometry.base=null")  # the strip's root face clamped
+    elif m.group(3):
+        out.append(f"mesh.base_size={m.group(3)} mm")
+    if nomass:
+        out.append("point_mass=null")  # no pinball: its mass block is dense (see RESULTS)
+    return out
+
+
+def peak_rss_mb(who: int = resource.RUSAGE_SELF) -> float:
+    return resource.getrusage(who).ru_maxrss / 1024.0
+
+
+def cpu_s(who: int = resource.RUSAGE_SELF) -> float:
+    """User + system CPU seconds of this process (or of its waited-for children): under
+    load from other processes this is steadier than wall time."""
+    r = resource.getrusage(who)
+    return r.ru_utime + r.ru_stime
+
+
+def mem_available_mb() -> float:
+    with open("/proc/meminfo") as f:
+        for line in f:
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next(ln.split(":", 1)[1].strip() for ln in f if ln.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    with open("/proc/meminfo") as f:
+        total = int(f.readline().split()[1]) / 2**20
+    return (
+        f"{cpu}, {os.cpu_count()} cores, {total:.0f} GiB RAM, {platform.system()} "
+        f"{platform.release()}, Python {platform.python_version()}"
+    )
+
+
+def build(mesh: str):
+    from fem.case import load_case
+    from fem.model import build_model
+
+    case = load_case(CASE, mesh_overrides(mesh))
+    t = time.perf_counter()
+    c = cpu_s()
+    model = build_model(case)
+    build.cpu = cpu_s() - c
+    return case, model, time.perf_counter() - t
+
+
+# --------------------------------------------------------------------------- workers
+
+
+def worker_jerkfem(mesh: str, backend: str, sweep: bool) -> dict[str, Any]:
+    """Assembly, factorization, six-mode solve and (optionally) the 601 x 9 modal sweep."""
+    from fem.model import AXES
+    from fem.solve.harmonic import DampingModel, modal_transfer
+    from fem.solve.linalg import factorize
+    from fem.solve.modal import factor_shifted, solve_modal
+
+    build("2mm")  # numba warm-up (cache loading) outside the timings
+    _warm_backend(factorize, backend)
+    case, model, t_asm = build(mesh)
+    out: dict[str, Any] = {"n_dofs": model.n_dofs, "nnz": int(model.K.nnz), "assemble_s": t_asm,
+                           "assemble_cpu": build.cpu, "load_avg": os.getloadavg()[0]}  # fmt: skip
+    t, c = time.perf_counter(), cpu_s()
+    lu, sigma = factor_shifted(model.K, model.M, None, backend)
+    out["factor_s"], out["factor_cpu"] = time.perf_counter() - t, cpu_s() - c
+    out["backend"] = lu.backend
+    t, c = time.perf_counter(), cpu_s()
+    modal = solve_modal(
+        model.K, model.M, 6, model.influence, model.total_mass, sigma, backend, 1e-12, lu
+    )
+    out["eigsh_s"], out["eigsh_cpu"] = time.perf_counter() - t, cpu_s() - c
+    out["modal_s"] = out["factor_s"] + out["eigsh_s"]
+    out["modal_cpu"] = out["factor_cpu"] + out["eigsh_cpu"]
+    out["freqs_hz"] = modal.frequencies_hz.tolist()
+    if sweep:
+        load = -model.influence[:, AXES["z"]]
+        static = lu.solve(load)  # K - sigma M with tiny sigma: only for the timing shape
+        R = _readouts(model)
+        freqs = np.linspace(0.0, 300.0, 601)
+        levels = np.asarray(case.harmonic.accelerations)
+        damping = DampingModel("ratio", ratio=0.02)
+        t = time.perf_counter()
+        resp = modal_transfer(modal, load, static, freqs, damping, R)
+        _ = np.abs(resp[:, :, None] * levels[None, None, :])  # the 9 levels
+        out["sweep_s"] = time.perf_counter() - t
+    out["peak_rss_mb"] = peak_rss_mb()
+    return out
+
+
+def _warm_backend(factorize, backend: str) -> None:
+    """Load the backend's libraries (MKL takes about a second) outside the timings."""
+    import scipy.sparse as sp
+
+    A = sp.diags([-1.0, 2.5, -1.0], [-1, 0, 1], shape=(50, 50)).tocsc()
+    factorize(A, backend, definite=True).solve(np.ones(50))
+
+
+def _readouts(model):
+    import scipy.sparse as sp
+
+    return sp.vstack([model.readouts["tip_uz"], model.readouts["gyro_ry"]]).tocsr()
+
+
+def worker_factor(mesh: str, backend: str, complex_: bool) -> dict[str, Any]:
+    """One factorization of K - sigma M (or of K(1 + 0.04 i) - w^2 M at 100 Hz) and a solve."""
+    from fem.solve.linalg import factorize
+    from fem.solve.modal import default_shift
+
+    _, model, _ = build(mesh)
+    if complex_:
+        w = 2 * np.pi * 100.0
+        A = (model.K * (1 + 0.04j) - w**2 * model.M).tocsc()
+    else:
+        A = (model.K - default_shift(model.K, model.M) * model.M).tocsc()
+    b = model.influence[:, 2].astype(A.dtype)
+    _warm_backend(factorize, backend)
+    base = peak_rss_mb()
+    t = time.perf_counter()
+    f = factorize(A, backend, symmetric=True, definite=not complex_)
+    tf = time.perf_counter() - t
+    t = time.perf_counter()
+    x = f.solve(b)
+    ts = time.perf_counter() - t
+    res = float(np.linalg.norm(A @ x - b) / np.linalg.norm(b))
+    return {"n_dofs": model.n_dofs, "factor_s": tf, "solve_s": ts, "residual": res,
+            "peak_rss_mb": peak_rss_mb(), "rss_before_mb": base}  # fmt: skip
+
+
+def worker_run(mesh: str, backend: str) -> dict[str, Any]:
+    """The whole ``jerkfem run`` CLI in a child process (warm numba cache)."""
+    env = dict(os.environ)
+    if backend != "auto":
+        env["JERKFEM_LINEAR_SOLVER"] = backend
+    exe = str(Path(sys.executable).with_name("jerkfem"))
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [exe, "run", str(CASE), "--out", tmp + "/out"]
+        for o in mesh_overrides(mesh):
+            cmd += ["--set", o]
+        t = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True, env=env, preexec_fn=limit_memory)
+        wall = time.perf_counter() - t
+        if p.returncode != 0:
+            return {"error": p.stderr.strip().splitlines()[-1] if p.stderr else "failed"}
+        summary = json.loads(Path(tmp, "out", "summary.json").read_text())
+    freqs = summary["modal"]["frequencies_hz"]
+    return {"wall_s": wall, "cpu_s": cpu_s(resource.RUSAGE_CHILDREN),
+            "peak_rss_mb": peak_rss_mb(resource.RUSAGE_CHILDREN), "freqs_hz": freqs,
+            "load_avg": os.getloadavg()[0], "stages": p.stderr.strip().splitlines()}  # fmt: skip
+
+
+def worker_skfem(mesh: str) -> dict[str, Any]:
+    """scikit-fem assembly on the same mesh + the same six-mode eigsh (scipy defaults)."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    import skfem
+    from skfem import BilinearForm, MeshHex, asm
+    from skfem.helpers import dot
+    from skfem.models.elasticity import lame_parameters, linear_elasticity
+
+    from fem.solve.modal import default_shift
+
+    case, model, _ = build(mesh)
+    mat = case.material
+    m = model.mesh
+    corners = m.cells[:, :8]
+    used = np.unique(corners)
+    renum = -np.ones(m.n_nodes, dtype=np.int64)
+    renum[used] = np.arange(used.size)
+    sm = MeshHex(np.ascontiguousarray(m.points[used].T),
+                 np.ascontiguousarray(renum[corners][:, SKFEM_FROM_VTK].T))  # fmt: skip
+
+    @BilinearForm
+    def mass(u, v, w):
+        return mat.density * dot(u, v)
+
+    t, c = time.perf_counter(), cpu_s()
+    basis = skfem.Basis(sm, skfem.ElementVector(skfem.ElementHexS2()), intorder=5)
+    Ks = asm(linear_elasticity(*lame_parameters(mat.youngs_modulus, mat.poisson_ratio)), basis)
+    Ms = asm(mass, basis)
+    t_asm, c_asm = time.perf_counter() - t, cpu_s() - c
+    # skfem DOF (component c at a vertex or edge midpoint) -> jerkfem DOF 3 node + c
+    loc = np.hstack([sm.p, sm.p[:, sm.edges].mean(axis=1)]).T
+    dof = np.hstack([basis.nodal_dofs, basis.edge_dofs])
+    scale = 1e-7
+    key_of = {tuple(k): i for i, k in enumerate(np.rint(m.points / scale).astype(np.int64))}
+    node = np.array([key_of[tuple(k)] for k in np.rint(loc / scale).astype(np.int64)])
+    ours = np.empty(Ks.shape[0], dtype=np.int64)
+    for c in range(3):
+        ours[dof[c]] = 3 * node + c
+    n = 3 * m.n_nodes
+    P = sp.csr_matrix((np.ones(ours.size), (ours, np.arange(ours.size))), shape=(n, n))
+    red = model.reduction
+    n_ref = red.n_full - n
+    pm = model.point_mass
+    m_ref = np.concatenate([np.full(3, pm.mass), pm.inertia]) if n_ref else np.zeros(0)
+    Kf = sp.block_diag([P @ Ks @ P.T, sp.csr_matrix((n_ref, n_ref))], format="csr")
+    Mf = sp.block_diag([P @ Ms @ P.T, sp.diags(m_ref)], format="csr")
+    K, M = red.reduce(Kf), red.reduce(Mf)
+    sigma = default_shift(K, M)
+    t, c = time.perf_counter(), cpu_s()
+    vals = spla.eigsh(K.tocsc(), k=6, M=M.tocsc(), sigma=sigma, which="LM",
+                      return_eigenvectors=False)  # fmt: skip
+    t_eig, c_eig = time.perf_counter() - t, cpu_s() - c
+    freqs = np.sort(np.sqrt(np.abs(vals)) / (2 * np.pi))
+    return {"n_dofs": int(K.shape[0]), "assemble_s": t_asm, "eigsh_s": t_eig,
+            "assemble_cpu": c_asm, "eigsh_cpu": c_eig,
+            "freqs_hz": freqs.tolist(), "peak_rss_mb": peak_rss_mb()}  # fmt: skip
+
+
+# --------------------------------------------------------------------------- CalculiX
+
+
+def write_ccx_deck(path: Path, case, model, with_ssd: bool, points: int = 301) -> dict:
+    """The CalculiX input deck of the jerkfem model (SI units); returns node ids used."""
+    mesh = model.mesh
+    if mesh.cell_type != "hexahedron20":
+        raise SystemExit("the CalculiX deck is written for hex20 meshes (C3D20R).")
+    pm = model.point_mass
+    nn = mesh.n_nodes
+    ref = nn + 1
+    tip = int(mesh.node_sets["tip_centre"][0]) + 1
+    mat = case.material
+    lines = ["*HEADING", f"jerkfem peer benchmark {case.name} ({model.n_dofs} DOFs)", "*NODE"]
+    ids = np.arange(1, nn + 1)
+    lines += [f"{i},{x:.12e},{y:.12e},{z:.12e}" for i, (x, y, z) in zip(ids, mesh.points,
+                                                                        strict=True)]  # fmt: skip
+    lines.append(f"{ref},{pm.position[0]:.12e},{pm.position[1]:.12e},{pm.position[2]:.12e}")
+    lines.append("*ELEMENT,TYPE=C3D20R,ELSET=EALL")
+    conn = mesh.cells + 1  # VTK hexahedron20 order = Abaqus/CalculiX C3D20 order
+    for e, c in enumerate(conn, start=1):
+        a = ",".join(str(v) for v in c[:15])
+        b = ",".join(str(v) for v in c[15:])
+        lines += [f"{e},{a},", b]
+    ne = mesh.n_cells
+    lines += ["*ELEMENT,TYPE=DCOUP3D,ELSET=ECOUP", f"{ne + 1},{ref}"]
+    lines += ["*ELEMENT,TYPE=MASS,ELSET=EMASS", f"{ne + 2},{ref}"]
+    lines += ["*NSET,NSET=NFIX"] + _id_lines(mesh.node_sets["fixed"] + 1)
+    lines += ["*NSET,NSET=NCOUP"] + _id_lines(pm.coupled_nodes + 1)
+    lines += ["*NSET,NSET=NOUT", f"{tip},{ref}"]
+    lines += ["*MATERIAL,NAME=STEEL", "*ELASTIC", f"{mat.youngs_modulus:.6e},{mat.poisson_ratio}",
+              "*DENSITY", f"{mat.density}"]  # fmt: skip
+    lines += ["*SOLID SECTION,ELSET=EALL,MATERIAL=STEEL"]
+    lines += ["*SOLID SECTION,ELSET=ECOUP,MATERIAL=STEEL"]
+    lines += ["*MASS,ELSET=EMASS", f"{pm.mass:.6e}"]
+    lines += ["*DISTRIBUTING COUPLING,ELSET=ECOUP", "NCOUP,1."]
+    lines += ["*BOUNDARY", "NFIX,1,3"]
+    lines += ["*STEP", "*FREQUENCY,SOLVER=SPOOLES,STORAGE=YES", "6", "*END STEP"]
+    if with_ssd:
+        lines += ["*STEP", "*STEADY STATE DYNAMICS", f"0.,300.,{points},1."]
+        lines += ["*MODAL DAMPING", "1,6,0.02"]
+        lines += ["*DLOAD", f"EALL,GRAV,{G},0.,0.,-1."]
+        lines += ["*CLOAD", f"{ref},3,{-pm.mass * G:.9e}"]
+        lines += ["*NODE PRINT,NSET=NOUT", "U", "*END STEP"]
+    path.write_text("\n".join(lines) + "\n")
+    return {"tip": tip, "ref": ref}
+
+
+def _id_lines(ids: np.ndarray, per_line: int = 16) -> list[str]:
+    ids = np.asarray(ids, dtype=np.int64)
+    return [",".join(str(v) for v in ids[i : i + per_line]) for i in range(0, ids.size, per_line)]
+
+
+def parse_ccx_dat(text: str, tip: int) -> dict[str, Any]:
+    """Eigenfrequencies and the tip's complex u_z per frequency from a ccx .dat file."""
+    freqs = []
+    m = re.search(r"E I G E N V A L U E   O U T P U T(.*?)P A R T I C I P", text, re.S)
+    if m:
+        for line in m.group(1).splitlines():
+            parts = line.split()
+            if len(parts) == 5 and parts[0].isdigit():
+                freqs.append(float(parts[3]))
+    blocks = re.findall(
+        r"displacements \(vx,vy,vz\) for set NOUT and time\s+(\S+)\s*\n\s*\n(.*?)(?:\n\s*\n|\Z)",
+        text, re.S,
+    )  # fmt: skip
+    resp: dict[float, list[complex]] = {}
+    order: list[float] = []
+    for t, body in blocks:
+        f = float(t)
+        for line in body.splitlines():
+            p = line.split()
+            if p and int(p[0]) == tip:
+                if f not in resp:
+                    resp[f] = [complex(float(p[3]), 0.0)]
+                    order.append(f)
+                else:
+                    resp[f][0] += 1j * float(p[3])
+    fz = np.array(order)
+    uz = np.array([resp[f][0] for f in order])
+    return {"freqs_hz": freqs, "ssd_freqs_hz": fz.tolist(), "tip_uz": uz}
+
+
+def worker_ccx(mesh: str, with_ssd: bool) -> dict[str, Any]:
+    """Write the deck, run ccx, parse the results; child peak RSS from RUSAGE_CHILDREN."""
+    case, model, _ = build(mesh)
+    with tempfile.TemporaryDirectory() as tmp:
+        deck = Path(tmp) / "job.inp"
+        ids = write_ccx_deck(deck, case, model, with_ssd)
+        env = dict(os.environ, OMP_NUM_THREADS=str(os.cpu_count()),
+                   CCX_NPROC_EQUATION_SOLVER=str(os.cpu_count()))  # fmt: skip
+        t = time.perf_counter()
+        p = subprocess.run(["ccx", "-i", "job"], cwd=tmp, capture_output=True, text=True,
+                           env=env, preexec_fn=limit_memory)  # fmt: skip
+        wall = time.perf_counter() - t
+        dat = Path(tmp, "job.dat")
+        if p.returncode != 0 or not dat.exists():
+            tail = (p.stdout + p.stderr).strip().splitlines()[-3:]
+            return {"error": " | ".join(tail)}
+        parsed = parse_ccx_dat(dat.read_text(), ids["tip"])
+    out = {"wall_s": wall, "cpu_s": cpu_s(resource.RUSAGE_CHILDREN),
+           "load_avg": os.getloadavg()[0], "peak_rss_mb": peak_rss_mb(resource.RUSAGE_CHILDREN),
+           "freqs_hz": parsed["freqs_hz"], "n_ssd_points": len(parsed["ssd_freqs_hz"])}  # fmt: skip
+    if with_ssd and parsed["ssd_freqs_hz"]:
+        fz = np.array(parsed["ssd_freqs_hz"])
+        uz = np.abs(parsed["tip_uz"])
+        out["tip_mm_per_g_lowest"] = float(uz[np.argmin(fz)] * 1e3)
+        out["lowest_ssd_hz"] = float(fz.min())
+        out["tip_mm_per_g_peak"] = float(uz.max() * 1e3)
+        out["peak_hz"] = float(fz[np.argmax(uz)])
+    return out
+
+
+# --------------------------------------------------------------------------- driver
+
+
+def call(
+    spec: dict[str, Any], timeout: float | None = None, env: dict[str, str] | None = None
+) -> dict[str, Any]:
+    """Run one worker subprocess; its last ``RESULT`` line is the JSON result."""
+    cmd = [sys.executable, __file__, "--worker", json.dumps(spec)]
+    full_env = dict(os.environ, **(env or {}))
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=full_env)
+    except subprocess.TimeoutExpired:
+        return {"error": f"timed out after {timeout:.0f} s"}
+    for line in reversed(p.stdout.splitlines()):
+        if line.startswith("RESULT "):
+            return json.loads(line[7:])
+    err = (p.stderr.strip().splitlines() or ["no output"])[-1]
+    if p.returncode < 0 or "MemoryError" in p.stderr:
+        err = f"killed or out of memory ({err})"
+    return {"error": err}
+
+
+def limit_memory(margin_mb: float = 1500.0) -> None:
+    """Cap this worker's data segment (heap and anonymous maps, RLIMIT_DATA) at what is
+    free now minus a margin, so that an oversized model fails with MemoryError in this
+    process instead of waking the kernel's OOM killer on a shared machine."""
+    limit = int(max(mem_available_mb() - margin_mb, 512.0) * 2**20)
+    soft, hard = resource.getrlimit(resource.RLIMIT_DATA)
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_DATA, (limit, hard))
+
+
+def run_worker(spec: dict[str, Any]) -> None:
+    if spec["task"] not in ("run", "ccx"):  # those two limit the child they measure
+        limit_memory()
+    task = spec["task"]
+    if task == "jerkfem":
+        r = worker_jerkfem(spec["mesh"], spec["backend"], spec.get("sweep", True))
+    elif task == "factor":
+        r = worker_factor(spec["mesh"], spec["backend"], spec["complex"])
+    elif task == "run":
+        r = worker_run(spec["mesh"], spec["backend"])
+    elif task == "skfem":
+        r = worker_skfem(spec["mesh"])
+    elif task == "ccx":
+        r = worker_ccx(spec["mesh"], spec["ssd"])
+    else:
+        raise SystemExit(f"unknown task {task}")
+    print("RESULT " + json.dumps(r, default=_jsonable))
+
+
+def _jsonable(o: Any) -> Any:
+    return o.tolist() if hasattr(o, "tolist") else str(o)
+
+
+def wc(r: dict | None, wall: str, cpu: str) -> str:
+    """``wall (cpu)`` seconds of a result, or - / failed."""
+    if not r:
+        return "-"
+    if "error" in r:
+        return "failed"
+    return f"{r[wall]:.2f} ({r[cpu]:.2f})" if cpu in r else f"{r[wall]:.2f}"
+
+
+def ratio(a: dict | None, ka: str, b: dict | None, kb: str) -> str:
+    if not a or not b or "error" in a or "error" in b or ka not in a or kb not in b:
+        return "-"
+    return f"{a[ka] / b[kb]:.1f}x"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
+    ap.add_argument("--meshes", nargs="+", default=DEFAULT_MESHES)
+    ap.add_argument("--no-ccx", action="store_true")
+    ap.add_argument("--no-skfem", action="store_true")
+    ap.add_argument(
+        "--skfem-max-dofs",
+        type=float,
+        default=4e4,
+        help="skip scikit-fem above this many DOFs (its hex20 assembly is slow)",
+    )
+    ap.add_argument("--ccx-max-dofs", type=float, default=6e5)
+    ap.add_argument("--backends", nargs="+", default=None,
+                    help="backends to time (default: all installed)")  # fmt: skip
+    ap.add_argument("--skip-backends", action="store_true", help="only the auto backend")
+    ap.add_argument("--no-run", action="store_true", help="skip the whole `jerkfem run`")
+    ap.add_argument("--backend", default="auto", help="backend of the main jerkfem column")
+    ap.add_argument(
+        "--complex",
+        action="store_true",
+        help="also time one complex symmetric factorization per backend",
+    )
+    ap.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "peers.json")
+    args = ap.parse_args(argv)
+    if args.worker:
+        run_worker(json.loads(args.worker))
+        return 0
+
+    from fem.solve.linalg import available_backends, choose_backend
+
+    backends = args.backends or list(available_backends())
+    auto = choose_backend("spd")
+    have_ccx = shutil.which("ccx") is not None and not args.no_ccx
+    print(f"# jerkfem vs peers on the L-35 meshes\n\nMachine: {machine()}")
+    print(f"load average {os.getloadavg()[0]:.1f}, MemAvailable {mem_available_mb():.0f} MB; "
+          f"backends installed: {', '.join(available_backends())}; auto (SPD): {auto}")  # fmt: skip
+    if shutil.which("ccx") is None and not args.no_ccx:
+        print("CalculiX (ccx) is not installed: `apt-get install calculix-ccx` adds it; "
+              "skipping the CalculiX column.")  # fmt: skip
+    results: dict[str, Any] = {"machine": machine(), "meshes": {}}
+    if not args.no_run:
+        print("warm-up run (numba cache)", file=sys.stderr, flush=True)
+        call({"task": "run", "mesh": "2mm", "backend": "auto"})
+    for mesh in args.meshes:
+        res: dict[str, Any] = {}
+        results["meshes"][mesh] = res
+        print(f"[{mesh}] jerkfem ...", file=sys.stderr, flush=True)
+        res["jerkfem"] = call({"task": "jerkfem", "mesh": mesh, "backend": args.backend})
+        n = res["jerkfem"].get("n_dofs", 0)
+        if not args.no_run:
+            res["run"] = call({"task": "run", "mesh": mesh, "backend": "auto"})
+        if not args.skip_backends:
+            res["backends"] = {}
+            for b in backends:
+                print(f"[{mesh}] backend {b} ...", file=sys.stderr, flush=True)
+                if b == "superlu" and n > 6e5:
+                    res["backends"][b] = {"error": "skipped (SuperLU runs out of memory near 1e6)"}
+                    continue
+                rb = call({"task": "jerkfem", "mesh": mesh, "backend": b, "sweep": False})
+                if args.complex and b != "cholmod" and not (b == "superlu" and n > 5e4):
+                    rb["complex"] = call({"task": "factor", "mesh": mesh, "backend": b,
+                                          "complex": True})  # fmt: skip
+                res["backends"][b] = rb
+                if b == auto:
+                    # ARPACK's dense work runs on scipy's OpenBLAS threads: one thread
+                    # avoids their contention with a busy machine (and costs nothing idle)
+                    res["backends"][f"{b} (OPENBLAS_NUM_THREADS=1)"] = call(
+                        {"task": "jerkfem", "mesh": mesh, "backend": b, "sweep": False},
+                        env={"OPENBLAS_NUM_THREADS": "1"},
+                    )
+        if not args.no_skfem and n <= args.skfem_max_dofs:
+            print(f"[{mesh}] scikit-fem ...", file=sys.stderr, flush=True)
+            res["skfem"] = call({"task": "skfem", "mesh": mesh})
+        if have_ccx and n <= args.ccx_max_dofs:
+            print(f"[{mesh}] CalculiX ...", file=sys.stderr, flush=True)
+            res["ccx"] = call({"task": "ccx", "mesh": mesh, "ssd": True})
+            res["ccx_freq"] = call({"task": "ccx", "mesh": mesh, "ssd": False})
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results, indent=1, default=str))
+        report_mesh(mesh, res)
+    print(f"\nraw results: {args.json}")
+    return 0
+
+
+def report_mesh(mesh: str, res: dict[str, Any]) -> None:
+    """Markdown tables of one mesh: wall (CPU) seconds, ratios peer / jerkfem, memory."""
+    j, run = res.get("jerkfem", {}), res.get("run")
+    print(f"\n## {mesh}: {j.get('n_dofs', '?')} DOFs, nnz(K) {j.get('nnz', '?')}\n")
+    if "error" in j:
+        print(f"jerkfem failed: {j['error']}")
+        return
+    ccx, ccxf, sk = res.get("ccx"), res.get("ccx_freq"), res.get("skfem")
+    print("Seconds as wall (CPU = user + system, all threads); ratios peer / jerkfem, wall "
+          "then CPU.\n")  # fmt: skip
+    print("| task | jerkfem | CalculiX | scikit-fem | CalculiX / jerkfem | scikit-fem / jerkfem |")
+    print("|---|---|---|---|---|---|")
+    print(f"| assembly K, M | {wc(j, 'assemble_s', 'assemble_cpu')} | - | "
+          f"{wc(sk, 'assemble_s', 'assemble_cpu')} | - | "
+          f"{ratio(sk, 'assemble_s', j, 'assemble_s')}, "
+          f"{ratio(sk, 'assemble_cpu', j, 'assemble_cpu')} |")  # fmt: skip
+    print(f"| six modes (jerkfem: factor + eigsh, {j['backend']}; CalculiX: *FREQUENCY job; "
+          f"scikit-fem: eigsh) | {wc(j, 'modal_s', 'modal_cpu')} | {wc(ccxf, 'wall_s', 'cpu_s')} | "
+          f"{wc(sk, 'eigsh_s', 'eigsh_cpu')} | {ratio(ccxf, 'wall_s', j, 'modal_s')}, "
+          f"{ratio(ccxf, 'cpu_s', j, 'modal_cpu')} | {ratio(sk, 'eigsh_s', j, 'modal_s')}, "
+          f"{ratio(sk, 'eigsh_cpu', j, 'modal_cpu')} |")  # fmt: skip
+    print(f"| 601-point x 9-level modal sweep | {j.get('sweep_s', float('nan')):.3f} | - | - | - "
+          "| - |")  # fmt: skip
+    npts = ccx.get("n_ssd_points", "?") if ccx and "error" not in ccx else "-"
+    print(
+        f"| whole `jerkfem run` vs *FREQUENCY + *STEADY STATE DYNAMICS ({npts} points) | "
+        f"{wc(run, 'wall_s', 'cpu_s')} | {wc(ccx, 'wall_s', 'cpu_s')} | - | "
+        f"{ratio(ccx, 'wall_s', run, 'wall_s')}, {ratio(ccx, 'cpu_s', run, 'cpu_s')} | - |"
+    )
+    mems = [("jerkfem stages", j), ("jerkfem run", run), ("CalculiX", ccx), ("scikit-fem", sk)]
+    print("\nPeak RSS (MB): " + ", ".join(
+        f"{k} {v['peak_rss_mb']:.0f}" for k, v in mems if v and "peak_rss_mb" in v))  # fmt: skip
+    loads = [v.get("load_avg") for v in (j, run, ccx, ccxf) if v and "load_avg" in v]
+    if loads:
+        print(f"Load average during the runs: {min(loads):.1f} to {max(loads):.1f} "
+              f"(this machine has {os.cpu_count()} cores).")  # fmt: skip
+    rows = [("jerkfem", j.get("freqs_hz")), ("CalculiX", (ccxf or {}).get("freqs_hz")),
+            ("scikit-fem", (sk or {}).get("freqs_hz"))]  # fmt: skip
+    print("\nFrequencies (Hz): " + "; ".join(
+        f"{k} " + ", ".join(f"{f:.3f}" for f in v) for k, v in rows if v))  # fmt: skip
+    if ccx and "tip_mm_per_g_lowest" in ccx:
+        print(f"CalculiX SSD: tip |u_z| {ccx['tip_mm_per_g_lowest']:.6f} mm/G at "
+              f"{ccx['lowest_ssd_hz']:g} Hz, peak {ccx['tip_mm_per_g_peak']:.4f} mm/G at "
+              f"{ccx['peak_hz']:.2f} Hz")  # fmt: skip
+    for k in ("ccx", "ccx_freq", "skfem", "run"):
+        if res.get(k) and "error" in res[k]:
+            print(f"{k} failed: {res[k]['error']}")
+    if "backends" in res:
+        print("\n| backend | factor K - sigma M | eigsh | six modes | six modes / factor "
+              "(wall, CPU) | peak RSS (MB) | complex factor |")  # fmt: skip
+        print("|---|---|---|---|---|---|---|")
+        for b, r in res["backends"].items():
+            if "error" in r:
+                print(f"| {b} | {r['error']} | | | | | |")
+                continue
+            c = r.get("complex")
+            cs = "-" if not c else ("failed" if "error" in c else f"{c['factor_s']:.2f}")
+            print(
+                f"| {b} | {wc(r, 'factor_s', 'factor_cpu')} | {wc(r, 'eigsh_s', 'eigsh_cpu')}"
+                f" | {wc(r, 'modal_s', 'modal_cpu')} | {r['modal_s'] / r['factor_s']:.2f}, "
+                f"{r['modal_cpu'] / r['factor_cpu']:.2f} | {r['peak_rss_mb']:.0f} | {cs} |"
+            )
+    sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
