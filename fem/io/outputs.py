@@ -7,6 +7,7 @@ probes.csv, calibration.csv, harmonic.vtu and PNG figures.
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -145,13 +146,21 @@ def write_outputs(an: Analysis, directory: Path, case_sha256: str, echo=None) ->
             u = shapes[:, :, i]
             fields[f"mode_{i + 1}"] = u / max(np.abs(u).max(), 1e-300)
         write_vtu(d / "modes.vtu", m.mesh, fields)
-    h = an.harmonic
-    if h is not None:
+    out = an.case.output
+    renderer = None
+    if out.plots and getattr(out, "render", True):
+        # the renderer is a child process: let it run while the figures and tables are
+        # written (two cores, two jobs), and wait for it before the HTML report needs it
+        renderer = threading.Thread(
+            target=render_modes, args=(an, d, getattr(out, "render_modes", 3), echo),
+            daemon=True,
+        )  # fmt: skip
+        renderer.start()
+    if an.harmonic is not None:
         _write_harmonic(an, d)
     write_text_atomic(d / "report.md", markdown_report(an, data))
-    out = an.case.output
-    if out.plots and getattr(out, "render", True):
-        render_modes(an, d, getattr(out, "render_modes", 3), echo)
+    if renderer is not None:
+        renderer.join()
     write_text_atomic(d / "report.html", html_report(an, data, d))
     write_json(d / "timings.json", {"stages_s": an.timings})  # kept out of the summary:
     write_json(d / "summary.json", data)  # two runs of one case give identical summaries
