@@ -35,10 +35,8 @@ its message in the ``error`` column; the other designs still run.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import dataclasses
-import functools
 import itertools
 import json
 import logging
@@ -48,7 +46,7 @@ import re
 import sys
 import time
 import uuid
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -62,6 +60,7 @@ from fem.case import _load_yaml as load_yaml  # YAML 1.2 floats, no duplicate ke
 from fem.case import _read_text as read_text
 from fem.errors import CaseError, JerkfemError
 from fem.sensor import G_ACCEL, band_statistics
+from fem.solve.threads import single_threaded_blas
 from fem.units import shown
 
 SOLID_METHODS = ("hex20", "hex8i", "hex8")
@@ -431,49 +430,6 @@ def paper_columns(case: Case) -> dict[str, Any]:
                 "f1_hz_paper_fea": analytic.TABLE1_FEA_HZ[k],
             }
     return {}
-
-
-@contextlib.contextmanager
-def single_threaded_blas() -> Iterator[None]:
-    """Run the block with every loaded OpenBLAS on one thread, then restore.
-
-    Dense LAPACK results (the beam model's eigen solve) change in the last digits with
-    the BLAS thread count; Dask workers run single-threaded, so a serial run must too for
-    the two to give identical rows. (The same as threadpoolctl's ``threadpool_limits(1)``,
-    for the OpenBLAS builds numpy and scipy ship; a no-op where none is found.)
-    """
-    calls = []
-    for lib in _openblas_libraries():
-        for prefix, suffix in itertools.product(("scipy_openblas_", "openblas_"), ("64_", "")):
-            get = getattr(lib, f"{prefix}get_num_threads{suffix}", None)
-            put = getattr(lib, f"{prefix}set_num_threads{suffix}", None)
-            if get is not None and put is not None:
-                calls.append((put, int(get())))
-                put(1)
-                break
-    try:
-        yield
-    finally:
-        for put, n in calls:
-            put(n)
-
-
-@functools.cache
-def _openblas_libraries() -> tuple:
-    import ctypes
-
-    try:
-        with open("/proc/self/maps", encoding="utf-8") as fh:
-            paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower()})
-    except OSError:
-        return ()
-    out = []
-    for path in paths:
-        try:
-            out.append(ctypes.CDLL(path))
-        except OSError:
-            continue
-    return tuple(out)
 
 
 def _message(exc: BaseException) -> str:

@@ -11,6 +11,7 @@ import scipy.sparse.linalg as spla
 
 from fem.errors import ModelError, SolverError
 from fem.solve.linalg import Factorization, factorize
+from fem.solve.threads import single_threaded_blas
 
 
 @dataclass(frozen=True)
@@ -105,11 +106,12 @@ def solve_modal(
     else:
         op = spla.LinearOperator((n, n), matvec=factorization.solve, dtype=float)
         try:
-            vals, vecs = spla.eigsh(
-                K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
-                ncv=min(n - 1, max(2 * n_modes + 1, 24)),
-                v0=np.random.default_rng(0).standard_normal(n),  # reproducible runs
-            )  # fmt: skip
+            with single_threaded_blas():
+                vals, vecs = spla.eigsh(
+                    K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
+                    ncv=min(n - 1, max(2 * n_modes + 1, 24)),
+                    v0=np.random.default_rng(0).standard_normal(n),  # reproducible runs
+                )  # fmt: skip
         except spla.ArpackNoConvergence as exc:
             raise SolverError(
                 f"the eigen solver did not converge ({len(exc.eigenvalues)} of {n_modes} "
