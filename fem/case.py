@@ -289,20 +289,20 @@ def load_case(path: str | Path, overrides: Sequence[str] = ()) -> Case:
     read as YAML and replaces (or creates) that key before validation.
     """
     source = str(path)
-    data = _load_yaml(_read_text(path), _quoted(source))
+    data = load_yaml(read_text(path), _quoted(source))
     if data is None:
         raise CaseError("", f"the case file {_quoted(source)} is empty; start it with 'name:'.")
     _check_top_level(data, source)
     data = copy.deepcopy(data)
     for text in overrides:
-        _apply_override(data, text)
+        apply_override(data, text)
     return parse_case(data, source=source)
 
 
 def parse_case(raw: dict, source: str = "<dict>") -> Case:
     """Validate a raw case mapping (as read from YAML) and convert it to SI dataclasses."""
     _check_top_level(raw, source)
-    m = _mapping(raw, "", _TOP_KEYS, required=("name", "geometry", "material", "mesh"))
+    m = _mapping(raw, "", TOP_KEYS, required=("name", "geometry", "material", "mesh"))
     name = _parse_name(m["name"])
     geometry = _parse_geometry(m["geometry"])
     material = _parse_material(m["material"], "material")
@@ -383,7 +383,7 @@ def _read_bytes(path: str | Path) -> bytes:
     raise CaseError("", f"cannot read the case file {_quoted(path)} ({reason}); check the path.")
 
 
-def _read_text(path: str | Path) -> str:
+def read_text(path: str | Path) -> str:
     """File text as UTF-8."""
     try:
         return _read_bytes(path).decode("utf-8")
@@ -393,7 +393,7 @@ def _read_text(path: str | Path) -> str:
         ) from None
 
 
-def _load_yaml(text: str, source: str, key: str = "") -> Any:
+def load_yaml(text: str, source: str, key: str = "") -> Any:
     """Parse YAML text; syntax errors become one-sentence CaseErrors naming the line."""
     try:
         return yaml.load(text, Loader=_CaseLoader)  # a SafeLoader subclass: no code runs
@@ -426,7 +426,7 @@ _OVERRIDE_PATH = re.compile(
 _STEP = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
 
 
-def _apply_override(data: dict, text: str) -> None:
+def apply_override(data: dict, text: str) -> None:
     """Apply one ``KEY.PATH=VALUE`` override to ``data`` in place."""
     path, sep, value_text = str(text).partition("=")
     path = path.strip()
@@ -436,7 +436,7 @@ def _apply_override(data: dict, text: str) -> None:
             f"override {shown(text)} is malformed; write it as KEY.PATH=VALUE, "
             "such as 'mesh.size=0.5 mm'.",
         )
-    value = _load_yaml(value_text, f"the value of override {shown(text)}", key=path)
+    value = load_yaml(value_text, f"the value of override {shown(text)}", key=path)
     steps: list[str | int] = [name if name else int(index) for name, index in _STEP.findall(path)]
     container: Any = data
     walked = ""
@@ -475,7 +475,7 @@ def _apply_override(data: dict, text: str) -> None:
 
 # --------------------------------------------------------------------------- helpers
 
-_TOP_KEYS = (
+TOP_KEYS = (
     "name",
     "geometry",
     "material",

@@ -54,10 +54,15 @@ from typing import Any
 import numpy as np
 
 from fem import analytic
-from fem.case import _TOP_KEYS, Case, load_case, parse_case
-from fem.case import _apply_override as apply_override  # the --set mechanism
-from fem.case import _load_yaml as load_yaml  # YAML 1.2 floats, no duplicate keys
-from fem.case import _read_text as read_text
+from fem.case import (  # apply_override is the --set mechanism; load_yaml reads YAML 1.2
+    TOP_KEYS,  # floats and refuses duplicate keys
+    Case,
+    apply_override,
+    load_case,
+    load_yaml,
+    parse_case,
+    read_text,
+)
 from fem.errors import CaseError, JerkfemError
 from fem.sensor import G_ACCEL, band_statistics
 from fem.solve.threads import single_threaded_blas
@@ -206,9 +211,9 @@ def _settings(value: Any, where: str, allow_label: bool) -> dict[str, Any]:
                 "'geometry.cantilever.length' or 'point_mass.position[0]'.",
             )  # fmt: skip
         top = _STEP.match(k).group(1)
-        if top not in _TOP_KEYS:
+        if top not in TOP_KEYS:
             raise CaseError(
-                f"{where}.{k}", f"{top!r} is not a case section; use one of {', '.join(_TOP_KEYS)}."
+                f"{where}.{k}", f"{top!r} is not a case section; use one of {', '.join(TOP_KEYS)}."
             )
         out[k] = v
     return out
