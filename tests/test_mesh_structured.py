@@ -9,6 +9,7 @@ import meshio
 import numpy as np
 import pytest
 
+from fem.elements import hex8, hex20
 from fem.errors import MeshError
 from fem.mesh.structured import (
     HEX20_EDGES,
@@ -28,20 +29,8 @@ L35 = dict(length=35 * MM, width=20 * MM, thickness=0.5 * MM, base=(5 * MM, 20 *
 
 # --------------------------------------------------------------------------- helpers
 # reference coordinates of the VTK hexahedron corners and hex20 edge midpoints
-XI8 = np.array(
-    [
-        [-1, -1, -1],
-        [1, -1, -1],
-        [1, 1, -1],
-        [-1, 1, -1],
-        [-1, -1, 1],
-        [1, -1, 1],
-        [1, 1, 1],
-        [-1, 1, 1],
-    ],
-    dtype=float,
-)
-XI20 = np.vstack([XI8, 0.5 * (XI8[HEX20_EDGES[:, 0]] + XI8[HEX20_EDGES[:, 1]])])
+XI8 = hex8.REFERENCE_NODES
+XI20 = hex20.REFERENCE_NODES
 
 
 def shape8(xi: np.ndarray) -> np.ndarray:
