@@ -39,6 +39,8 @@ from benchmarks.peers import CASE, machine, mesh_overrides  # noqa: E402
 
 
 def worker_modal(mesh: str, points: int) -> dict[str, Any]:
+    import scipy.sparse as sp
+
     from fem.case import load_case
     from fem.model import AXES, build_model
     from fem.pipeline import _harmonic
@@ -48,7 +50,7 @@ def worker_modal(mesh: str, points: int) -> dict[str, Any]:
     build_model(load_case(CASE, ["mesh.size=2 mm"]))  # numba warm-up
     case = load_case(CASE, [*mesh_overrides(mesh), f"harmonic.points={points}"])
     model = build_model(case)
-    factor_shifted(model.K[:300, :300] + model.M[:300, :300], model.M[:300, :300])  # lib load
+    factor_shifted(model.K[:300, :300], sp.identity(300, format="csr"))  # library load
     t = time.perf_counter()
     lu, sigma = factor_shifted(model.K, model.M)
     t_factor = time.perf_counter() - t

@@ -138,11 +138,10 @@ def worker_jerkfem(mesh: str, backend: str, sweep: bool) -> dict[str, Any]:
     """Assembly, factorization, six-mode solve and (optionally) the 601 x 9 modal sweep."""
     from fem.model import AXES
     from fem.solve.harmonic import DampingModel, modal_transfer
-    from fem.solve.linalg import factorize
     from fem.solve.modal import factor_shifted, solve_modal
 
     build("2mm")  # numba warm-up (cache loading) outside the timings
-    _warm_backend(factorize, backend)
+    _warm_backend(backend)
     case, model, t_asm = build(mesh)
     out: dict[str, Any] = {"n_dofs": model.n_dofs, "nnz": int(model.K.nnz), "assemble_s": t_asm,
                            "assemble_cpu": build.cpu, "load_avg": os.getloadavg()[0]}  # fmt: skip
@@ -173,9 +172,11 @@ def worker_jerkfem(mesh: str, backend: str, sweep: bool) -> dict[str, Any]:
     return out
 
 
-def _warm_backend(factorize, backend: str) -> None:
+def _warm_backend(backend: str) -> None:
     """Load the backend's libraries (MKL takes about a second) outside the timings."""
     import scipy.sparse as sp
+
+    from fem.solve.linalg import factorize
 
     A = sp.diags([-1.0, 2.5, -1.0], [-1, 0, 1], shape=(50, 50)).tocsc()
     factorize(A, backend, definite=True).solve(np.ones(50))
@@ -188,26 +189,32 @@ def _readouts(model):
 
 
 def worker_factor(mesh: str, backend: str, complex_: bool) -> dict[str, Any]:
-    """One factorization of K - sigma M (or of K(1 + 0.04 i) - w^2 M at 100 Hz) and a solve."""
-    from fem.solve.linalg import factorize
+    """One factorization of K - sigma M (or of K(1 + 0.04 i) - w^2 M at 100 Hz) and a solve.
+
+    A distributing point mass's term is factored as jerkfem does (sparse part + Woodbury).
+    """
+    from fem.solve.lowrank import factorize_sum, split
     from fem.solve.modal import default_shift
 
     _, model, _ = build(mesh)
+    S, U, d = split(model.M)
     if complex_:
         w = 2 * np.pi * 100.0
-        A = (model.K * (1 + 0.04j) - w**2 * model.M).tocsc()
+        A, c = (model.K * (1 + 0.04j) - w**2 * S).tocsc(), None if U is None else -(w**2) * d
     else:
-        A = (model.K - default_shift(model.K, model.M) * model.M).tocsc()
+        sigma = default_shift(model.K, model.M)
+        A, c = (model.K - sigma * S).tocsc(), None if U is None else -sigma * d
     b = model.influence[:, 2].astype(A.dtype)
-    _warm_backend(factorize, backend)
+    _warm_backend(backend)
     base = peak_rss_mb()
     t = time.perf_counter()
-    f = factorize(A, backend, symmetric=True, definite=not complex_)
+    f = factorize_sum(A, U, c, backend, symmetric=True, definite=not complex_)
     tf = time.perf_counter() - t
     t = time.perf_counter()
     x = f.solve(b)
     ts = time.perf_counter() - t
-    res = float(np.linalg.norm(A @ x - b) / np.linalg.norm(b))
+    Ax = A @ x if U is None else A @ x + U @ (c * (U.T @ x))
+    res = float(np.linalg.norm(Ax - b) / np.linalg.norm(b))
     return {"n_dofs": model.n_dofs, "factor_s": tf, "solve_s": ts, "residual": res,
             "peak_rss_mb": peak_rss_mb(), "rss_before_mb": base}  # fmt: skip
 

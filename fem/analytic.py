@@ -169,9 +169,13 @@ def eq26_frequency_hz(
     ei = np.asarray(youngs_modulus, dtype=float) * rectangle_second_moment(width, thickness)
     k1 = 3.0 * ei / length**3
     k2 = 8.0 * ei / length**3
-    mass = np.asarray(tip_mass, dtype=float) + np.asarray(density, dtype=float) * np.asarray(
-        width, dtype=float
-    ) * np.asarray(thickness, dtype=float) * length
+    mass = (
+        np.asarray(tip_mass, dtype=float)
+        + np.asarray(density, dtype=float)
+        * np.asarray(width, dtype=float)
+        * np.asarray(thickness, dtype=float)
+        * length
+    )
     return _out(np.sqrt(0.5 * (k1 + k2) / mass) / (2.0 * np.pi))
 
 
@@ -204,9 +208,13 @@ def eq26_as_tabulated_hz(
     ei = np.asarray(youngs_modulus, dtype=float) * rectangle_second_moment(width, thickness)
     k1 = 3.0 * ei / a**3
     k2 = 8.0 * ei / length**3
-    mass = np.asarray(tip_mass, dtype=float) + np.asarray(density, dtype=float) * np.asarray(
-        width, dtype=float
-    ) * np.asarray(thickness, dtype=float) * length
+    mass = (
+        np.asarray(tip_mass, dtype=float)
+        + np.asarray(density, dtype=float)
+        * np.asarray(width, dtype=float)
+        * np.asarray(thickness, dtype=float)
+        * length
+    )
     return _out(np.sqrt(0.5 * (k1 + k2) / mass) / (2.0 * np.pi))
 
 
@@ -229,8 +237,9 @@ def cantilever_beta_l(n_modes: int) -> NDArray[np.float64]:
     def f(x: float) -> float:
         return float(np.cos(x) + 1.0 / np.cosh(x))
 
-    roots = [brentq(f, (n - 1) * np.pi, n * np.pi, xtol=1e-14, rtol=1e-15) for n in
-             range(1, n_modes + 1)]
+    roots = [
+        brentq(f, (n - 1) * np.pi, n * np.pi, xtol=1e-14, rtol=1e-15) for n in range(1, n_modes + 1)
+    ]
     return np.array(roots)
 
 
@@ -246,8 +255,9 @@ def cantilever_frequencies_hz(
     return lam**2 / (2.0 * np.pi * length**2) * np.sqrt(EI / mass_per_length)
 
 
-def cantilever_uniform_load_tip_deflection(length: ArrayLike, EI: ArrayLike,
-                                           q: ArrayLike) -> FloatOrArray:
+def cantilever_uniform_load_tip_deflection(
+    length: ArrayLike, EI: ArrayLike, q: ArrayLike
+) -> FloatOrArray:
     """Tip deflection ``q L^4 / (8 EI)`` of a cantilever under a uniform load q (N/m).
 
     Positive in the direction of q.  Source: Timoshenko & Gere, Mechanics of Materials,
@@ -516,9 +526,10 @@ def static_curvature(
     """
     x = np.asarray(x, dtype=float)
     a = float(mass_position)
-    moment = -point_mass * accel * np.clip(a - x, 0.0, None) - 0.5 * mass_per_length * accel * (
-        length - x
-    ) ** 2
+    moment = (
+        -point_mass * accel * np.clip(a - x, 0.0, None)
+        - 0.5 * mass_per_length * accel * (length - x) ** 2
+    )
     return _out(moment / EI)
 
 
@@ -537,8 +548,9 @@ def eq7_slope(
     x = np.asarray(x, dtype=float)
     m2 = beam_mass / length
     return _out(
-        accel / EI * (tip_mass * (x**2 / 2 - length * x)
-                      - m2 / 2 * (x**3 / 3 - length * x**2 + length**2 * x))
+        accel
+        / EI
+        * (tip_mass * (x**2 / 2 - length * x) - m2 / 2 * (x**3 / 3 - length * x**2 + length**2 * x))
     )
 
 
@@ -552,8 +564,12 @@ def eq8_deflection(
     x = np.asarray(x, dtype=float)
     m2 = beam_mass / length
     return _out(
-        accel / EI * (tip_mass * (x**3 / 6 - length * x**2 / 2)
-                      - m2 / 2 * (x**4 / 12 - length * x**3 / 3 + length**2 * x**2 / 2))
+        accel
+        / EI
+        * (
+            tip_mass * (x**3 / 6 - length * x**2 / 2)
+            - m2 / 2 * (x**4 / 12 - length * x**3 / 3 + length**2 * x**2 / 2)
+        )
     )
 
 
@@ -567,7 +583,8 @@ def eq9_tip_rotation(
     """
     length = np.asarray(length, dtype=float)
     return _out(
-        -(length**2) / np.asarray(EI, dtype=float)
+        -(length**2)
+        / np.asarray(EI, dtype=float)
         * (np.asarray(tip_mass, dtype=float) / 2 + np.asarray(beam_mass, dtype=float) / 6)
         * np.asarray(accel, dtype=float)
     )
@@ -583,7 +600,8 @@ def eq10_tip_deflection(
     """
     length = np.asarray(length, dtype=float)
     return _out(
-        -(length**3) / np.asarray(EI, dtype=float)
+        -(length**3)
+        / np.asarray(EI, dtype=float)
         * (np.asarray(tip_mass, dtype=float) / 3 + np.asarray(beam_mass, dtype=float) / 8)
         * np.asarray(accel, dtype=float)
     )
@@ -659,8 +677,9 @@ def rayleigh_point_mass_frequency_hz(
             continue
         xg, wg = _gauss(lo, hi)
         strain += float(np.sum(wg * EI * np.asarray(static_curvature(xg, *params)) ** 2))
-        kinetic += float(np.sum(wg * mass_per_length * np.asarray(static_deflection(xg, *params))
-                                ** 2))
+        kinetic += float(
+            np.sum(wg * mass_per_length * np.asarray(static_deflection(xg, *params)) ** 2)
+        )
     kinetic += point_mass * float(static_deflection(a, *params)) ** 2
     kinetic += rotary_inertia * float(static_slope(a, *params)) ** 2
     return float(np.sqrt(strain / kinetic) / (2.0 * np.pi))
@@ -677,9 +696,10 @@ def tip_mass_effective_mass_frequency_hz(
     """
     length = np.asarray(length, dtype=float)
     k = 3.0 * np.asarray(EI, dtype=float) / length**3
-    m = np.asarray(tip_mass, dtype=float) + 33.0 / 140.0 * np.asarray(
-        mass_per_length, dtype=float
-    ) * length
+    m = (
+        np.asarray(tip_mass, dtype=float)
+        + 33.0 / 140.0 * np.asarray(mass_per_length, dtype=float) * length
+    )
     return _out(np.sqrt(k / m) / (2.0 * np.pi))
 
 
@@ -773,8 +793,14 @@ def sdof_base_excitation(
 
 
 def _timoshenko_det(
-    omega: float, length: float, E: float, G: float, area: float, inertia: float,
-    density: float, kappa: float,
+    omega: float,
+    length: float,
+    E: float,
+    G: float,
+    area: float,
+    inertia: float,
+    density: float,
+    kappa: float,
 ) -> float:
     """Clamped-free Timoshenko characteristic determinant (4 x 4) at angular frequency omega.
 
@@ -797,7 +823,7 @@ def _timoshenko_det(
     for r in ((-qb + disc) / (2.0 * qa), (-qb - disc) / (2.0 * qa)):
         if r > 0.0:
             p = np.sqrt(r)
-            g = (p + c / p)
+            g = p + c / p
             # w = cosh px, psi = g sinh px ; w = sinh px, psi = g cosh px (scaled by e^-pL).
             sc = np.exp(-p * length)
             ch, sh = np.cosh(p * length) * sc, np.sinh(p * length) * sc
@@ -842,8 +868,9 @@ def timoshenko_cantilever_frequency_hz(
     omega_c = np.sqrt(kappa * G * area / (density * I))
 
     def det(omegas: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.array([_timoshenko_det(float(w), length, E, G, area, I, density, kappa)
-                         for w in omegas])
+        return np.array(
+            [_timoshenko_det(float(w), length, E, G, area, I, density, kappa) for w in omegas]
+        )
 
     lam_max = (mode + 1) * np.pi + 1.0
     while True:

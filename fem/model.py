@@ -22,6 +22,7 @@ from fem.material import IsotropicMaterial
 from fem.mesh import Mesh
 from fem.mesh.quality import cell_volumes
 from fem.mesh.structured import boundary_nodes, sensor_mesh
+from fem.solve.lowrank import SparsePlusLowRank
 
 AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -42,7 +43,7 @@ class Model:
     mesh: Mesh
     element: str
     K: sp.csr_matrix  # reduced stiffness
-    M: sp.csr_matrix  # reduced mass
+    M: sp.csr_matrix | SparsePlusLowRank  # reduced mass (a distributing mass: factored term)
     reduction: Reduction
     influence: np.ndarray  # (n_reduced, 3): T^T M_full r_d for unit translations d = x, y, z
     total_mass: float
@@ -124,6 +125,31 @@ def build_mesh(case) -> Mesh:
     )  # fmt: skip
 
 
+def reduced_matrices(
+    reduction: Reduction, K: sp.spmatrix, M: sp.spmatrix, m_ref: np.ndarray
+) -> tuple[sp.csr_matrix, sp.csr_matrix | SparsePlusLowRank]:
+    """T^T K_full T and T^T M_full T for mesh matrices K, M and reference-node masses
+    ``m_ref`` (6 per reference node: m, m, m, Ixx, Iyy, Izz; no stiffness there).
+
+    The reference rows of T are the coupling maps: rigid coupling makes them unit rows
+    (the point mass is a diagonal term), distributing coupling spreads each over all
+    coupled DOFs, and its mass term ``U diag(m_ref) U^T`` (U = the reference rows of T,
+    transposed) is a dense block that is kept factored (:mod:`fem.solve.lowrank`)."""
+    n_mesh = K.shape[0]
+    T_mesh = reduction.T[:n_mesh]
+    T_mesh_t = T_mesh.T.tocsr()
+    Kr = (T_mesh_t @ K @ T_mesh).tocsr()
+    Ms = (T_mesh_t @ M @ T_mesh).tocsr()
+    if not m_ref.size:
+        return Kr, Ms
+    U = reduction.T[n_mesh:].T.tocsc()
+    keep = m_ref != 0.0
+    U, d = U[:, keep], m_ref[keep]
+    if U.getnnz(axis=0).max(initial=0) <= 1:  # unit rows: a diagonal term, add it
+        return Kr, (Ms + U @ sp.diags(d) @ U.T).tocsr()
+    return Kr, SparsePlusLowRank(Ms, U, d)
+
+
 def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
     """Assemble and constrain the sensor model described by ``case``."""
     if case.mesh.element == "beam":
@@ -176,19 +202,20 @@ def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
     except ModelError as exc:
         raise CaseError("point_mass.pinball_radius", str(exc)) from None
     n_full = reduction.n_full
-    K_full = sp.block_diag([K, sp.csr_matrix((6 * n_ref, 6 * n_ref))], format="csr")
-    M_full = sp.block_diag([M, sp.diags(m_ref)], format="csr") if n_ref else M
-    Kr = reduction.reduce(K_full)
-    Mr = reduction.reduce(M_full)
-
-    rigid = np.zeros((n_full, 3))
+    Kr, Mr = reduced_matrices(reduction, K, M, m_ref)
+    # influence vectors T^T M_full r_d of unit rigid translations (mesh nodes and the
+    # reference node move together)
+    T = reduction.T
+    rigid_nodes = np.zeros((3 * n_nodes, 3))
     for d in range(3):
-        rigid[d : 3 * n_nodes : 3, d] = 1.0
-        if n_ref:
-            rigid[3 * n_nodes + d, d] = 1.0
-    Mr_full = M_full @ rigid
-    influence = reduction.reduce_vector(Mr_full)
-    total_mass = float(rigid[:, 2] @ Mr_full[:, 2])
+        rigid_nodes[d::3, d] = 1.0
+    M_rigid = M @ rigid_nodes
+    influence = T[: 3 * n_nodes].T @ M_rigid
+    total_mass = float(M_rigid[:, 2].sum())
+    if n_ref:
+        influence += T[3 * n_nodes : 3 * n_nodes + 3].T @ (m_ref[:3, None] * np.eye(3))
+        total_mass += float(m_ref[2])
+    influence = np.asarray(influence)
     volumes = cell_volumes(mesh)
     part_masses = {
         name: float(mats[i].density * volumes[mesh.cell_sets[name]].sum())
@@ -198,7 +225,6 @@ def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
     if pm is not None:
         part_masses["point_mass"] = pm.mass
 
-    T = reduction.T
     readouts: dict[str, sp.csr_matrix] = {}
     tip = mesh.node_sets.get("tip_centre", np.zeros(0, dtype=np.int64))
     if imported:  # mesh.sets.tip: the mean displacement of its nodes

@@ -45,18 +45,31 @@ def _hermite_cantilever(
     M = np.zeros_like(K)
     for e in range(nn - 1):
         h = xs[e + 1] - xs[e]
-        k = EI / h**3 * np.array([
-            [12, 6 * h, -12, 6 * h],
-            [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-            [-12, -6 * h, 12, -6 * h],
-            [6 * h, 2 * h * h, -6 * h, 4 * h * h],
-        ])
-        me = mu * h / 420 * np.array([
-            [156, 22 * h, 54, -13 * h],
-            [22 * h, 4 * h * h, 13 * h, -3 * h * h],
-            [54, 13 * h, 156, -22 * h],
-            [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
-        ])
+        k = (
+            EI
+            / h**3
+            * np.array(
+                [
+                    [12, 6 * h, -12, 6 * h],
+                    [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                    [-12, -6 * h, 12, -6 * h],
+                    [6 * h, 2 * h * h, -6 * h, 4 * h * h],
+                ]
+            )
+        )
+        me = (
+            mu
+            * h
+            / 420
+            * np.array(
+                [
+                    [156, 22 * h, 54, -13 * h],
+                    [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+                    [54, 13 * h, 156, -22 * h],
+                    [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
+                ]
+            )
+        )
         sl = slice(2 * e, 2 * e + 4)
         K[sl, sl] += k
         M[sl, sl] += me
@@ -121,8 +134,10 @@ def test_mass_position_continuity_to_tip() -> None:
     near = an.cantilever_point_mass_frequency_hz(L35, EI35, MU35, M_GYRO, L35 * (1 - 1e-7))
     assert near == pytest.approx(tip, rel=1e-6)
     # The frequency falls monotonically as the mass moves towards the tip.
-    fs = [an.cantilever_point_mass_frequency_hz(L35, EI35, MU35, M_GYRO, a)
-          for a in np.linspace(5e-3, L35, 8)]
+    fs = [
+        an.cantilever_point_mass_frequency_hz(L35, EI35, MU35, M_GYRO, a)
+        for a in np.linspace(5e-3, L35, 8)
+    ]
     assert np.all(np.diff(fs) < 0)
 
 
@@ -200,14 +215,21 @@ def test_eq9_eq10_equal_general_static_solution_at_tip() -> None:
     theta9 = an.eq9_tip_rotation(L35, EI35, M_GYRO, MB35, G)
     y10 = an.eq10_tip_deflection(L35, EI35, M_GYRO, MB35, G)
     assert theta9 == pytest.approx(an.static_slope(L35, L35, EI35, MU35, M_GYRO, L35, G), rel=1e-12)
-    assert y10 == pytest.approx(an.static_deflection(L35, L35, EI35, MU35, M_GYRO, L35, G),
-                                rel=1e-12)
+    assert y10 == pytest.approx(
+        an.static_deflection(L35, L35, EI35, MU35, M_GYRO, L35, G), rel=1e-12
+    )
     x = np.linspace(0.0, L35, 7)
-    np.testing.assert_allclose(an.eq7_slope(x, L35, EI35, M_GYRO, MB35, G),
-                               an.static_slope(x, L35, EI35, MU35, M_GYRO, L35, G), rtol=1e-12)
-    np.testing.assert_allclose(an.eq8_deflection(x, L35, EI35, M_GYRO, MB35, G),
-                               an.static_deflection(x, L35, EI35, MU35, M_GYRO, L35, G),
-                               rtol=1e-12, atol=1e-20)
+    np.testing.assert_allclose(
+        an.eq7_slope(x, L35, EI35, M_GYRO, MB35, G),
+        an.static_slope(x, L35, EI35, MU35, M_GYRO, L35, G),
+        rtol=1e-12,
+    )
+    np.testing.assert_allclose(
+        an.eq8_deflection(x, L35, EI35, M_GYRO, MB35, G),
+        an.static_deflection(x, L35, EI35, MU35, M_GYRO, L35, G),
+        rtol=1e-12,
+        atol=1e-20,
+    )
     assert an.eq12_tip_flexibility(L35, EI35, M_GYRO, MB35) == pytest.approx(-y10 / G, rel=1e-12)
     # L-35 numbers (docs/paper-formulas.md): per G, mass at the tip.
     assert np.degrees(theta9) == pytest.approx(-0.05023, abs=5e-6)
@@ -234,8 +256,11 @@ def test_sdof_transfer_at_resonance_and_static() -> None:
     assert abs(hs) == pytest.approx(1 / (eta * wn**2), rel=1e-12)
     assert an.sdof_base_excitation(0.0, fn, zeta=zeta) == pytest.approx(-1 / wn**2)
     f = np.linspace(0.0, 300.0, 31)
-    np.testing.assert_allclose(np.abs(an.sdof_base_excitation(f, fn, zeta=zeta)) * wn**2,
-                               an.eq15_magnification(f / fn, zeta), rtol=1e-12)
+    np.testing.assert_allclose(
+        np.abs(an.sdof_base_excitation(f, fn, zeta=zeta)) * wn**2,
+        an.eq15_magnification(f / fn, zeta),
+        rtol=1e-12,
+    )
     with pytest.raises(ValueError):
         an.sdof_base_excitation(f, fn, zeta=zeta, eta=eta)
 
@@ -260,15 +285,20 @@ def test_eq21_eq23_relations() -> None:
 # ---------------------------------------------------------------------------- Timoshenko
 
 
-def _timoshenko_shooting(length: float, E: float, Gs: float, A: float, I: float, rho: float,
-                         kappa: float, f_guess: float) -> float:
+def _timoshenko_shooting(
+    length: float, E: float, Gs: float, A: float, I: float, rho: float, kappa: float, f_guess: float
+) -> float:
     """Independent check: shoot the Timoshenko ODEs from the clamp, root of the free-end det."""
     kga, ei = kappa * Gs * A, E * I
 
     def det(w: float) -> float:
         def rhs(_x: float, y: np.ndarray) -> list[float]:
-            return [y[1], y[3] - rho * A * w**2 / kga * y[0], y[3],
-                    (-kga * (y[1] - y[2]) - rho * I * w**2 * y[2]) / ei]
+            return [
+                y[1],
+                y[3] - rho * A * w**2 / kga * y[0],
+                y[3],
+                (-kga * (y[1] - y[2]) - rho * I * w**2 * y[2]) / ei,
+            ]
 
         cols = []
         for y0 in ([0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]):
@@ -316,8 +346,9 @@ def test_timoshenko_tends_to_euler_bernoulli_and_is_below() -> None:
 
 def test_timoshenko_l35_is_essentially_euler_bernoulli() -> None:
     Gs = E_SS / (2 * (1 + NU_SS))
-    f = an.timoshenko_cantilever_frequency_hz(L35, E_SS, Gs, W35 * T35, W35 * T35**3 / 12,
-                                              RHO_SS, 5 / 6)
+    f = an.timoshenko_cantilever_frequency_hz(
+        L35, E_SS, Gs, W35 * T35, W35 * T35**3 / 12, RHO_SS, 5 / 6
+    )
     eb = an.cantilever_frequencies_hz(L35, EI35, MU35, 1)[0]
     assert 1.0 - f / eb == pytest.approx(1.6e-4, abs=0.2e-4)  # shear + rotary, L/t = 70
 
@@ -331,8 +362,9 @@ def test_eq26_as_printed_does_not_reproduce_table1() -> None:
     rel = an.eq26_frequency_hz(length, width, thick, E_SS, RHO_SS, M_GYRO) / tab - 1.0
     assert rel.mean() == pytest.approx(-0.0731, abs=5e-4)
     assert np.abs(rel).max() == pytest.approx(0.0866, abs=5e-4)
-    assert an.eq26_frequency_hz(L35, W35, T35, E_SS, RHO_SS, M_GYRO) == pytest.approx(130.18,
-                                                                                    abs=0.01)
+    assert an.eq26_frequency_hz(L35, W35, T35, E_SS, RHO_SS, M_GYRO) == pytest.approx(
+        130.18, abs=0.01
+    )
 
 
 def test_eq26_as_tabulated_reproduces_all_18_rows() -> None:
@@ -356,11 +388,16 @@ def test_other_eq26_variants_do_not_reproduce_table1() -> None:
         k1 = 3 * e_mod * inertia / length**3
         k2 = 8 * e_mod * inertia / length**3
         for k_name, k in (("k1", k1), ("k2", k2), ("(k1+k2)/2", (k1 + k2) / 2), ("k1+k2", k1 + k2)):
-            for m_name, frac in (("m1+mb", 1.0), ("m1+0.25mb", 0.25), ("m1+33/140mb", 33 / 140),
-                                 ("m1", 0.0)):
+            for m_name, frac in (
+                ("m1+mb", 1.0),
+                ("m1+0.25mb", 0.25),
+                ("m1+33/140mb", 33 / 140),
+                ("m1", 0.0),
+            ):
                 variants[k_name, m_name, e_name] = np.sqrt(k / (M_GYRO + frac * mb)) / (2 * np.pi)
-        variants["Eq12", "1/sqrt(delta)", e_name] = 1 / np.sqrt(
-            an.eq12_tip_flexibility(length, e_mod * inertia, M_GYRO, mb)) / (2 * np.pi)
+        variants["Eq12", "1/sqrt(delta)", e_name] = (
+            1 / np.sqrt(an.eq12_tip_flexibility(length, e_mod * inertia, M_GYRO, mb)) / (2 * np.pi)
+        )
     worst = {key: float(np.abs(v / tab - 1).max()) for key, v in variants.items()}
     assert min(worst.values()) > 0.05, min(worst, key=worst.get)
 
@@ -370,11 +407,14 @@ def test_table1_fea_vs_exact_euler_bernoulli() -> None:
     thick strips lower: shear/3-D effects), whereas the Eq. (26) column scatters -10/+5 %."""
     length, width, thick = _table1_arrays()
     fea = np.array(an.TABLE1_FEA_HZ)
-    exact = np.array([
-        an.cantilever_point_mass_frequency_hz(
-            L, E_SS * w * t**3 / 12, RHO_SS * w * t, M_GYRO, L - 5e-3)
-        for L, w, t in zip(length, width, thick, strict=True)
-    ])
+    exact = np.array(
+        [
+            an.cantilever_point_mass_frequency_hz(
+                L, E_SS * w * t**3 / 12, RHO_SS * w * t, M_GYRO, L - 5e-3
+            )
+            for L, w, t in zip(length, width, thick, strict=True)
+        ]
+    )
     rel = fea / exact - 1
     assert exact[9] == pytest.approx(137.24, abs=0.01)
     assert rel[9] == pytest.approx(0.0125, abs=5e-4)

@@ -119,7 +119,7 @@ def test_abaqus_case_with_selectors_builds_the_same_model_as_the_gmsh_case(l35_m
     and M are those of the .msh case (same numbering), so its frequencies are too."""
     a, b = l35_models["l35-abaqus"], l35_models["l35-gmsh-hex"]
     assert a.n_dofs == b.n_dofs
-    for x, y in ((a.K, b.K), (a.M, b.M)):
+    for x, y in ((a.K, b.K), (a.M.tocsr(), b.M.tocsr())):
         assert abs(x - y).max() <= 1e-9 * abs(y).max()
     assert np.array_equal(a.mesh.node_sets["fixed"], b.mesh.node_sets["fixed"])
     assert np.array_equal(a.mesh.cell_sets["base"], b.mesh.cell_sets["base"])

@@ -25,6 +25,7 @@ import scipy.sparse as sp
 
 from fem.errors import SolverError
 from fem.solve.linalg import Factorization, factorize
+from fem.solve.lowrank import factorize_sum, split
 from fem.solve.modal import ModalResult
 
 
@@ -94,9 +95,7 @@ def frequency_grid(
     if cluster:
         s = np.array([0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0])
         s = np.concatenate([-s[1:], s])
-        extra = [
-            f * (1 + s * max(float(z), 1e-4)) for f, z in zip(modes_hz, ratios, strict=True)
-        ]
+        extra = [f * (1 + s * max(float(z), 1e-4)) for f, z in zip(modes_hz, ratios, strict=True)]
         if extra:
             grid = np.concatenate([grid, *extra])
     grid = grid[(grid >= lo_hz) & (grid <= hi_hz)]
@@ -155,8 +154,10 @@ def full_transfer(
     """Direct complex solve per frequency; returns (n_freq, n_out) or (n_freq, n_red)."""
     eta = damping.full_eta()
     K = sp.csr_matrix(K)
-    M = sp.csr_matrix(M)
-    C = damping.alpha * M + damping.beta * K if damping.kind == "rayleigh" else None
+    S, U, d = split(M)  # M = S + U diag(d) U^T (a distributing point mass) or just S
+    rayleigh = damping.kind == "rayleigh"
+    alpha = damping.alpha if rayleigh else 0.0
+    C = alpha * S + damping.beta * K if rayleigh else None
     out = []
     for f in np.asarray(freqs_hz, float):
         w = 2 * np.pi * f
@@ -165,10 +166,12 @@ def full_transfer(
             u = lu.solve(load)
             u = u / (1 + 1j * eta) if eta else u.astype(complex)
         else:
-            A = K * (1 + 1j * eta) - w**2 * M
+            A = K * (1 + 1j * eta) - w**2 * S
             if C is not None:
                 A = A + 1j * w * C
-            u = factorize(A.tocsc(), backend=backend, symmetric=True).solve(load.astype(complex))
+            c = None if U is None else (-(w**2) + 1j * w * alpha) * d
+            lu = factorize_sum(A.tocsc(), U, c, backend=backend, symmetric=True)
+            u = lu.solve(load.astype(complex))
         if not np.all(np.isfinite(u)):
             raise SolverError(f"the full harmonic solve at {f:g} Hz produced NaN or Inf.")
         out.append(u if project is None else np.asarray(project @ u).ravel())

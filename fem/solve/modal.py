@@ -10,7 +10,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from fem.errors import ModelError, SolverError
-from fem.solve.linalg import Factorization, factorize
+from fem.solve.linalg import Factorization
+from fem.solve.lowrank import factorize_sum, split
 from fem.solve.threads import single_threaded_blas
 
 
@@ -62,11 +63,17 @@ def _dense_modes(K, M, sigma: float, n_modes: int) -> tuple[np.ndarray, np.ndarr
 def factor_shifted(
     K: sp.spmatrix, M: sp.spmatrix, shift: float | None = None, backend: str = "auto"
 ) -> tuple[Factorization, float]:
-    """Factor K - sigma M, moving sigma off an eigenvalue if it lands on one."""
+    """Factor K - sigma M, moving sigma off an eigenvalue if it lands on one.
+
+    A mass matrix with a low-rank term (:class:`fem.solve.lowrank.SparsePlusLowRank`)
+    is factored as its sparse part plus a Woodbury correction."""
     sigma = default_shift(K, M) if shift is None else float(shift)
+    S, U, d = split(M)
     for _attempt in range(4):
         try:
-            return factorize((K - sigma * M).tocsc(), backend=backend, definite=sigma < 0), sigma
+            A = (K - sigma * S).tocsc()
+            c = None if U is None else -sigma * d
+            return factorize_sum(A, U, c, backend=backend, definite=sigma < 0), sigma
         except SolverError:
             sigma = sigma * 1.01 - 1e-3 * (abs(sigma) + 1.0)
     raise SolverError(
