@@ -170,7 +170,7 @@ def full_transfer(
             if C is not None:
                 A = A + 1j * w * C
             c = None if U is None else (-(w**2) + 1j * w * alpha) * d
-            lu = factorize_sum(A.tocsc(), U, c, backend=backend, symmetric=True)
+            lu = factorize_sum(A.tocsr(), U, c, backend=backend, symmetric=True)
             u = lu.solve(load.astype(complex))
         if not np.all(np.isfinite(u)):
             raise SolverError(f"the full harmonic solve at {f:g} Hz produced NaN or Inf.")

@@ -71,7 +71,7 @@ def factor_shifted(
     S, U, d = split(M)
     for _attempt in range(4):
         try:
-            A = (K - sigma * S).tocsc()
+            A = (K - sigma * S).tocsr()  # each backend converts only if it must
             c = None if U is None else -sigma * d
             return factorize_sum(A, U, c, backend=backend, definite=sigma < 0), sigma
         except SolverError:
