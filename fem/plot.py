@@ -1,25 +1,123 @@
-"""Figures of a run (matplotlib, off-screen Agg backend)."""
+"""Figures of a run (matplotlib, off-screen Agg canvas).
+
+The figures are built on :class:`matplotlib.figure.Figure` with an Agg canvas, never
+through ``pyplot`` (whose import alone costs a few tenths of a second and which keeps
+global figure state). Minor ticks and grid lines of log axes are drawn as one collection
+per axis (:func:`_finish_log_axes`) instead of one ``Tick`` object (five artists) per
+position: the same picture at a third of the drawing time.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib as mpl
+import numpy as np
+from matplotlib import lines as mlines
+from matplotlib import ticker
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
 
 G_ACCEL = 9.80665
 DEG = 180.0 / np.pi
+DPI = 130
+GRID_ALPHA = 0.3
 
 
-def _save(fig, path: Path) -> None:
+def _figure(figsize: tuple[float, float]) -> Figure:
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path: Path) -> None:
+    """Write ``fig`` as PNG (via a temporary file and a rename)."""
+    _finish_log_axes(fig)
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    fig.savefig(tmp, dpi=DPI, bbox_inches="tight")
     tmp.replace(path)
+
+
+def _grid(ax) -> None:
+    """Major grid lines; the minor ones of log axes come from :func:`_finish_log_axes`."""
+    ax.grid(True, which="major", alpha=GRID_ALPHA)
+
+
+def _finish_log_axes(fig: Figure) -> None:
+    """Cheaper minor ticks and decade labels on every log axis spanning over a decade.
+
+    Call when all data is plotted (the positions come from the final view limits). The
+    minor ticks become one tick-mark line and one grid-line collection per axis, in the
+    rc styles of minor ticks and grid lines and at the zorder the axis would draw them
+    at, instead of one ``Tick`` (five artists) per position; the decades are labelled
+    ``10⁻¹`` in plain text instead of mathtext, which parses every label string anew in
+    each process (about 10 ms each). Over more than a decade matplotlib labels only the
+    decades too, so the picture stays the same at a third of the drawing time. Axes
+    spanning a decade or less (where minor ticks get labels) keep matplotlib's ticks.
+    """
+    todo = []
+    for ax in fig.axes:
+        for name in "xy":
+            axis = getattr(ax, f"{name}axis")
+            if axis.get_scale() != "log":
+                continue
+            lo, hi = sorted(axis.get_view_interval())
+            if not (lo > 0 and np.log10(hi / lo) > 1.0):
+                continue
+            locs = np.asarray(axis.get_minorticklocs(), float)
+            span = 1e-9 * (hi - lo)
+            todo.append((ax, name, locs[(locs >= lo - span) & (locs <= hi + span)]))
+    for ax, name, _ in todo:  # after all positions are known: shared axes share tickers
+        axis = getattr(ax, f"{name}axis")
+        axis.set_minor_locator(ticker.NullLocator())
+        axis.set_major_formatter(ticker.FuncFormatter(_decade))
+    for ax, name, locs in todo:
+        if locs.size:
+            _add_minor_artists(ax, name, locs)
+
+
+_SUPERSCRIPT = str.maketrans(
+    "-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079"
+)
+
+
+def _decade(value: float, _pos=None) -> str:
+    """``10ⁿ`` for a power of ten, '' otherwise (as matplotlib's log formatter labels)."""
+    if not value > 0:
+        return ""
+    exponent = float(np.log10(value))
+    n = round(exponent)
+    if abs(exponent - n) > 1e-9:
+        return ""
+    return "10" + str(n).translate(_SUPERSCRIPT)
+
+
+def _add_minor_artists(ax, name: str, locs: np.ndarray) -> None:
+    rc = mpl.rcParams
+    zero, one = np.zeros_like(locs), np.ones_like(locs)
+    if name == "x":
+        transform = ax.get_xaxis_transform()
+        ends = (np.column_stack([locs, zero]), np.column_stack([locs, one]))
+        xy, marker = (locs, zero), mlines.TICKDOWN
+    else:
+        transform = ax.get_yaxis_transform()
+        ends = (np.column_stack([zero, locs]), np.column_stack([one, locs]))
+        xy, marker = (zero, locs), mlines.TICKLEFT
+    axis_zorder = {True: 0.5, "line": 1.5}.get(rc["axes.axisbelow"], 2.5)  # as Axes.draw
+    grid = LineCollection(
+        np.stack(ends, axis=1), colors=rc["grid.color"], linewidths=rc["grid.linewidth"],
+        linestyles=rc["grid.linestyle"], alpha=GRID_ALPHA, transform=transform,
+        zorder=axis_zorder,
+    )  # fmt: skip
+    ax.add_collection(grid, autolim=False)
+    marks = mlines.Line2D(
+        *xy, linestyle="none", marker=marker, markersize=rc[f"{name}tick.minor.size"],
+        markeredgewidth=rc[f"{name}tick.minor.width"], color=rc[f"{name}tick.color"],
+        transform=transform, clip_on=False, zorder=axis_zorder,
+    )  # fmt: skip
+    ax.add_artist(marks)
 
 
 def bode(path: Path, harmonic, modal_hz: np.ndarray, band_hz) -> None:
@@ -27,7 +125,8 @@ def bode(path: Path, harmonic, modal_hz: np.ndarray, band_hz) -> None:
     s = harmonic.bode
     f = s.freq_hz
     pos = f > 0
-    fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    fig = _figure((11, 7))
+    ax = fig.subplots(2, 2, sharex=True)
     for col, (mag, ph, label) in enumerate(
         [
             (s.S_a_deg_s_per_G, s.S_a_phase_deg, "$|S_a|$ ((deg/s)/G)"),
@@ -43,7 +142,7 @@ def bode(path: Path, harmonic, modal_hz: np.ndarray, band_hz) -> None:
             a.axvspan(*band_hz, color="tab:green", alpha=0.08, label="band")
             for fn in modal_hz[(modal_hz > f[pos].min()) & (modal_hz < f.max())]:
                 a.axvline(fn, color="0.6", ls=":", lw=0.8)
-            a.grid(True, which="both", alpha=0.3)
+            _grid(a)
     ax[0, 0].set_title("sensitivity to acceleration")
     ax[0, 1].set_title("sensitivity to jerk")
     fig.suptitle(f"Bode diagrams ({harmonic.method} method; {harmonic.damping.describe()})")
@@ -53,7 +152,8 @@ def bode(path: Path, harmonic, modal_hz: np.ndarray, band_hz) -> None:
 def levels(path: Path, harmonic) -> None:
     """Tip deflection and angular velocity amplitude vs frequency for each level (Fig. 11)."""
     f = harmonic.freq_hz
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
+    fig = _figure((12, 4.5))
+    ax = fig.subplots(1, 2)
     w = 2 * np.pi * f
     for a in harmonic.levels:
         ax[0].plot(f, np.abs(harmonic.tip_per_accel) * a * 1e3, lw=1.1, label=f"{a / G_ACCEL:g} G")
@@ -63,14 +163,15 @@ def levels(path: Path, harmonic) -> None:
     for a in ax:
         a.set_xlabel("frequency (Hz)")
         a.set_yscale("log")
-        a.grid(True, which="both", alpha=0.3)
+        _grid(a)
     ax[0].legend(fontsize=8, ncol=3)
     _save(fig, path)
 
 
 def calibration(path: Path, cal) -> None:
     """Output voltage against input jerk with the least-squares line (Figure 14)."""
-    fig, ax = plt.subplots(figsize=(6.5, 4.8))
+    fig = _figure((6.5, 4.8))
+    ax = fig.subplots()
     for f in np.unique(cal.freq_hz):
         sel = cal.freq_hz == f
         ax.plot(cal.jerk_G_s[sel], cal.voltage_mV[sel], "o", ms=4, label=f"{f:g} Hz")
@@ -84,6 +185,6 @@ def calibration(path: Path, cal) -> None:
     )
     ax.set_xlabel("input jerk (G/s)")
     ax.set_ylabel("gyroscope output (mV)")
-    ax.grid(True, alpha=0.3)
+    ax.grid(True, alpha=GRID_ALPHA)
     ax.legend(fontsize=8)
     _save(fig, path)
