@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from fem import __version__
@@ -33,8 +34,34 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status.
+
+    Called without ``argv`` (the ``jerkfem`` program), a command that asks for it with
+    ``fast_exit=True`` (``run``) ends the process right here once its files are written
+    and its output flushed: tearing down numba, scipy, pint and matplotlib would take
+    another 0.5 s for nothing.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.from_shell = argv is None  # the process is this command (timings count its startup)
+    code = _dispatch(args)
+    if args.from_shell and getattr(args, "fast_exit", False):
+        _exit_now(code)
+    return code
+
+
+def _exit_now(code: int) -> None:
+    """End the process with ``code`` without the interpreter's teardown: every file is
+    closed by now, so only the standard streams need flushing."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can reach it anyway
+            pass
+    os._exit(code)
+
+
+def _dispatch(args: argparse.Namespace) -> int:
     try:
         return int(args.func(args))
     except JerkfemError as exc:

@@ -3,16 +3,18 @@ harmonic -> sensor quantities. No files are written here (see ``fem.io.report``)
 
 from __future__ import annotations
 
+import contextlib
+import importlib
 import sys
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 from tqdm import tqdm
 
-from fem import analytic
 from fem.errors import ModelError
 from fem.mesh.checks import mesh_warnings
 from fem.model import AXES, Model, build_model
@@ -46,7 +48,7 @@ class Stages:
         self.echo(f"  {name} ...")
         out = fn(*args, **kwargs)
         dt = time.perf_counter() - t0
-        self.times[name] = dt
+        self.times[name] = self.times.get(name, 0.0) + dt
         self.echo(f"  {name}: {dt:.2f} s")
         return out
 
@@ -102,6 +104,8 @@ def damping_model(spec) -> DampingModel:
 
 def closed_form_references(case, modal: ModalResult | None = None) -> dict:
     """The paper's formulas and exact beam solutions for the case's strip and mass."""
+    from fem import analytic  # scipy.optimize: 0.15 s to import, needed only here
+
     s = case.geometry.cantilever
     mat = case.material
     EI = mat.youngs_modulus * analytic.rectangle_second_moment(s.width, s.thickness)
@@ -153,11 +157,15 @@ def analyse(
     progress=None,
     force: bool = False,
     warn: Callable[[str], None] | None = None,
+    preload: Sequence[str] = (),
 ) -> Analysis:
     """Run everything the case asks for and return the results as plain data.
 
     ``force`` skips the memory guard; ``warn`` receives each warning as it arises;
     ``progress`` (default: when ``echo`` is given) shows a bar for full harmonic solves.
+    ``preload`` names modules the caller needs afterwards (matplotlib for the figures):
+    a background thread imports them while the factorization runs, which releases the
+    GIL and leaves the second core idle.
     """
     progress = echo is not None if progress is None else bool(progress)
     st = Stages(echo)
@@ -178,6 +186,8 @@ def analyse(
     shift = None if shift_hz is None else (2 * np.pi * shift_hz) ** 2
     kind = "spd" if shift is None else "real_symmetric"
     check_factor_memory(model.K, choose_backend(kind), force)
+    if preload:
+        _import_in_background(preload)
     lu_shift, sigma = st.run("factor K - sigma M", factor_shifted, model.K, model.M, shift)
     modal = st.run(
         "modal solve",
@@ -197,7 +207,7 @@ def analyse(
     load_unit = -model.influence[:, d]  # per unit base acceleration along d
     static_unit = None
     if sigma < 0:
-        static_unit = solve_static_shifted(model.K, load_unit, lu_shift)
+        static_unit = st.run("static solve", solve_static_shifted, model.K, load_unit, lu_shift)
     if static_unit is None:
         static_unit = st.run("static solve", solve_static, model.K, load_unit)
     axis = case.sensor.axis
@@ -217,6 +227,21 @@ def analyse(
         )
     refs = closed_form_references(case, modal)
     return Analysis(case, model, modal, static, harmonic, refs, st.times, tuple(warnings))
+
+
+def _import_in_background(modules: Sequence[str]) -> threading.Thread:
+    """Import ``modules`` in a daemon thread (a later import of one of them in another
+    thread waits for it: Python's per-module import locks). An import error is left for
+    that later import to raise."""
+
+    def work() -> None:
+        for name in modules:
+            with contextlib.suppress(Exception):
+                importlib.import_module(name)
+
+    thread = threading.Thread(target=work, name="jerkfem-preload", daemon=True)
+    thread.start()
+    return thread
 
 
 def _probe_frequencies(probes, modal: ModalResult) -> list[float]:

@@ -23,6 +23,7 @@ Command line (used by :func:`render_safely`)::
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
@@ -30,6 +31,7 @@ import re
 import subprocess
 import sys
 import tempfile
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -98,6 +100,53 @@ def _peak_phase(u: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------- drawing
 
 
+class _Canvas:
+    """One off-screen plotter for many pictures: one OpenGL context and one set of
+    compiled shaders instead of one each (about 0.3 s a picture with Mesa's llvmpipe)."""
+
+    def __init__(self) -> None:
+        import pyvista as pv
+
+        pv.OFF_SCREEN = True
+        self.plotter = pv.Plotter(off_screen=True, window_size=WINDOW)
+        self.used = False
+        self._outlines: dict[int, tuple[Any, Any]] = {}
+
+    def fresh(self):
+        """The plotter, emptied of the previous picture: no actors or scalar bars and a new
+        camera (``zoom`` and parallel projection would otherwise carry over)."""
+        import pyvista as pv
+
+        if self.used:  # (not plotter.clear(): that removes the lights too)
+            for title in list(self.plotter.scalar_bars.keys()):
+                self.plotter.remove_scalar_bar(title, render=False)
+            self.plotter.clear_actors()
+            self.plotter.camera = pv.Camera(self.plotter.renderer)
+            self.plotter.camera_set = False
+        self.used = True
+        return self.plotter
+
+    def outline(self, grid):
+        """The undeformed shape's feature edges (of a solid) or lines (of a beam mesh),
+        kept for the next picture of the same grid."""
+        key = id(grid)
+        if key not in self._outlines:
+            shape = type(grid)()
+            shape.copy_structure(grid)
+            if _is_volume(shape):
+                edges = shape.extract_surface(nonlinear_subdivision=2).extract_feature_edges(
+                    feature_angle=30, boundary_edges=True, non_manifold_edges=False,
+                    manifold_edges=False,
+                )  # fmt: skip
+            else:
+                edges = shape.extract_geometry()
+            self._outlines = {key: (grid, edges)}  # the grid is kept: its id stays unique
+        return self._outlines[key][1]
+
+    def close(self) -> None:
+        self.plotter.close()
+
+
 def _plot(
     grid,
     displacement: np.ndarray,
@@ -108,13 +157,14 @@ def _plot(
     scale: float | None,
     camera: str | None,
     note: Callable[[float, float], str],
+    canvas: _Canvas | None = None,
 ) -> float:
     """Draw ``grid`` deformed by ``scale * displacement`` coloured by ``colour``; write
     ``png`` (atomically). ``note(scale, largest drawn displacement in m)`` is the line
-    about the scale in the upper right corner. Returns the scale used."""
-    import pyvista as pv
+    about the scale in the upper right corner. Returns the scale used.
 
-    pv.OFF_SCREEN = True
+    ``canvas`` is reused and left open; without one a plotter is made for this picture
+    and closed."""
     camera = camera or "iso"
     if camera not in CAMERAS:
         raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
@@ -122,24 +172,26 @@ def _plot(
     umax = float(np.linalg.norm(displacement, axis=1).max())
     if scale is None:
         scale = DEFORMATION_FRACTION * size / umax if umax > 0 else 1.0
-    grid = grid.copy()
-    grid.point_data["_u"] = displacement
-    grid.point_data[colour_label] = colour
-    if _is_volume(grid):
-        undeformed = grid.extract_surface(nonlinear_subdivision=2)
-        outline = undeformed.extract_feature_edges(
-            feature_angle=30, boundary_edges=True, non_manifold_edges=False,
-            manifold_edges=False,
-        )  # fmt: skip
-        deformed = grid.warp_by_vector("_u", factor=scale).extract_surface(nonlinear_subdivision=2)
-    else:  # a line (beam) mesh: the undeformed lines and the deformed axis as a tube
-        outline = grid.extract_geometry()
-        deformed = (
-            grid.warp_by_vector("_u", factor=scale).extract_geometry().tube(radius=0.004 * size)
-        )
-
-    plotter = pv.Plotter(off_screen=True, window_size=WINDOW)
+    own = canvas is None
+    canvas = _Canvas() if own else canvas
     try:
+        outline = canvas.outline(grid)
+        shape = type(grid)()
+        shape.copy_structure(grid)  # points and cells only: the filters carry no other arrays
+        shape.point_data["_u"] = displacement
+        shape.point_data[colour_label] = colour
+        if _is_volume(grid):
+            deformed = shape.warp_by_vector("_u", factor=scale).extract_surface(
+                nonlinear_subdivision=2
+            )
+        else:  # a line (beam) mesh: the deformed axis as a tube
+            deformed = (
+                shape.warp_by_vector("_u", factor=scale)
+                .extract_geometry()
+                .tube(radius=0.004 * size)
+            )
+        plotter = canvas.fresh()
+        plotter.suppress_rendering = True  # one frame per picture, at the screenshot
         plotter.set_background(BACKGROUND)
         plotter.add_mesh(outline, color="#737373", line_width=1.5)
         plotter.add_mesh(
@@ -166,12 +218,15 @@ def _plot(
             plotter.enable_parallel_projection()
         plotter.reset_camera()
         plotter.camera.zoom(1.15)
+        plotter.suppress_rendering = False
+        plotter.render()
         png = Path(png)
         tmp = png.with_name(f".{png.stem}.tmp.png")
         plotter.screenshot(str(tmp))
         tmp.replace(png)
     finally:
-        plotter.close()
+        if own:
+            canvas.close()
     return scale
 
 
@@ -190,17 +245,19 @@ def render_mode(
     scale: float | None = None,
     camera: str | None = None,
     frequency_hz: float | None = None,
+    *,
+    canvas: _Canvas | None = None,
+    grids: dict[str, Any] | None = None,
 ) -> float:
     """Render mode ``mode`` (1-based) of ``modes.vtu`` into ``png``; returns the scale.
 
     ``scale`` multiplies the stored (max-normalised) shape; by default the largest
     displacement is drawn as 12 % of the model size. The frequency in the title comes from
     ``frequency_hz`` or the ``modes.csv`` next to the VTU file. Renders in this process:
-    use :func:`render_safely` where a missing OpenGL could crash it.
+    use :func:`render_safely` where a missing OpenGL could crash it. ``canvas`` and
+    ``grids`` (a cache of the meshes read, by path) let many calls share one plotter.
     """
-    import pyvista as pv
-
-    grid = pv.read(str(vtu_path))
+    grid = _read(vtu_path, grids)
     name = f"mode_{mode}"
     if name not in grid.point_data:
         have = sorted(int(k.split("_")[1]) for k in grid.point_data if re.fullmatch(r"mode_\d+", k))
@@ -210,7 +267,7 @@ def render_mode(
     title = f"Mode {mode}" + (f": {f:.2f} Hz" if f is not None else "")
     return _plot(
         grid, u, np.linalg.norm(u, axis=1), "displacement (normalised)", title, png, scale,
-        camera, lambda s, drawn: f"largest displacement drawn as {drawn * 1e3:.3g} mm",
+        camera, lambda s, drawn: f"largest displacement drawn as {drawn * 1e3:.3g} mm", canvas,
     )  # fmt: skip
 
 
@@ -220,15 +277,17 @@ def render_probe(
     png: str | os.PathLike,
     scale: float | None = None,
     camera: str | None = None,
+    *,
+    canvas: _Canvas | None = None,
+    grids: dict[str, Any] | None = None,
 ) -> float:
     """Render the harmonic response at the probe frequency nearest ``frequency_hz``.
 
     The shape is the real displacement at the phase of its largest norm; the colour is the
-    amplitude in mm per G of base acceleration. Returns the scale used.
+    amplitude in mm per G of base acceleration. Returns the scale used. ``canvas`` and
+    ``grids`` as for :func:`render_mode`.
     """
-    import pyvista as pv
-
-    grid = pv.read(str(vtu_path))
+    grid = _read(vtu_path, grids)
     fields = probe_fields(list(grid.point_data))
     if not fields:
         raise KeyError(f"{vtu_path} holds no probe fields (u_per_G_<f>Hz_real)")
@@ -242,33 +301,57 @@ def render_probe(
     title = f"Harmonic response at {f:.4g} Hz (peak phase), per 1 G base acceleration"
     return _plot(
         grid, shape, amplitude_mm, "amplitude (mm per G)", title, png, scale, camera,
-        lambda s, drawn: f"displacement per G magnified {s:.3g} times",
+        lambda s, drawn: f"displacement per G magnified {s:.3g} times", canvas,
     )  # fmt: skip
 
 
-def render_jobs(jobs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Run render jobs in this process; one result dict per job (``ok``, ``error``).
+def _read(vtu_path: str | os.PathLike, grids: dict[str, Any] | None):
+    """The mesh of a VTU file, from ``grids`` when it was read before (or into it)."""
+    import pyvista as pv
+
+    key = str(vtu_path)
+    if grids is None:
+        return pv.read(key)
+    if key not in grids:
+        grids[key] = pv.read(key)
+    return grids[key]
+
+
+def render_jobs(
+    jobs: Sequence[dict[str, Any]], canvas: _Canvas | None = None
+) -> list[dict[str, Any]]:
+    """Run render jobs in this process, all on one plotter (``canvas``, or one made for
+    them); one result dict per job (``ok``, ``error``).
 
     A job is ``{"kind": "mode", "vtu": PATH, "mode": N, "png": PATH, "scale": S|None,
     "camera": C|None, "frequency_hz": F|None}`` or ``{"kind": "probe", "vtu": PATH,
     "frequency_hz": F, "png": PATH, "scale": ..., "camera": ...}``.
     """
     results = []
-    for job in jobs:
-        try:
-            if job["kind"] == "mode":
-                s = render_mode(
-                    job["vtu"], int(job["mode"]), job["png"], job.get("scale"),
-                    job.get("camera"), job.get("frequency_hz"),
-                )  # fmt: skip
-            else:
-                s = render_probe(
-                    job["vtu"], float(job["frequency_hz"]), job["png"], job.get("scale"),
-                    job.get("camera"),
-                )  # fmt: skip
-            results.append({"ok": True, "png": str(job["png"]), "scale": s})
-        except Exception as exc:  # reported to the parent, one line per job
-            results.append({"ok": False, "png": str(job.get("png")), "error": _line(exc)})
+    grids: dict[str, Any] = {}
+    own = canvas is None and len(jobs) > 0
+    try:
+        for job in jobs:
+            try:
+                if canvas is None:
+                    canvas = _Canvas()
+                shared = {"canvas": canvas, "grids": grids}
+                if job["kind"] == "mode":
+                    s = render_mode(
+                        job["vtu"], int(job["mode"]), job["png"], job.get("scale"),
+                        job.get("camera"), job.get("frequency_hz"), **shared,
+                    )  # fmt: skip
+                else:
+                    s = render_probe(
+                        job["vtu"], float(job["frequency_hz"]), job["png"], job.get("scale"),
+                        job.get("camera"), **shared,
+                    )  # fmt: skip
+                results.append({"ok": True, "png": str(job["png"]), "scale": s})
+            except Exception as exc:  # reported to the parent, one line per job
+                results.append({"ok": False, "png": str(job.get("png")), "error": _line(exc)})
+    finally:
+        if own and canvas is not None:
+            canvas.close()
     return results
 
 
@@ -288,6 +371,146 @@ def headless_environment(env: dict[str, str] | None = None) -> dict[str, str]:
     return env
 
 
+_FIX = (
+    "on a machine without a display install Mesa's EGL (apt-get install -y libegl1 "
+    "libegl-mesa0 libgl1-mesa-dri), see docs/meshes-and-rendering.md"
+)
+#: the environment variable naming the parent a serving renderer dies with
+_PARENT_ENV = "JERKFEM_RENDER_PARENT"
+
+
+class Renderer:
+    """A rendering child process started ahead of its jobs.
+
+    :meth:`start` launches ``python -m fem.render -``: the child imports pyvista, opens its
+    OpenGL context and draws one small warm-up picture (compiling the shaders) while the
+    parent goes on, for instance meshing and solving; :meth:`submit` hands it the jobs (one
+    JSON document on its stdin) and :meth:`results` waits for them. As with
+    :func:`render_safely`, a child that crashes or hangs costs one warning line through
+    ``warn`` and no PNGs, never an error. :meth:`close` (also on leaving a ``with`` block,
+    so on any exception or Ctrl-C) kills a child still running; a parent killed outright
+    takes the child with it (end of its stdin, and ``PR_SET_PDEATHSIG`` on Linux).
+    ``times`` holds the child's own ``startup_s`` and ``render_s`` once it has finished.
+    """
+
+    def __init__(self, warn: Callable[[str], None] | None = None, timeout: float = 300.0):
+        self.warn = warn or (lambda s: None)
+        self.timeout = timeout
+        self.times: dict[str, float] = {}
+        self._proc: subprocess.Popen | None = None
+        self._tmp: tempfile.TemporaryDirectory | None = None
+        self._stderr = None
+        self._jobs: list[dict[str, Any]] | None = None
+        self._failed = False
+        self._deadline = 0.0
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def scratch(self) -> Path:
+        """A private directory that lives until :meth:`close` (for files the jobs read)."""
+        if self._tmp is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="jerkfem-render-")
+        return Path(self._tmp.name)
+
+    def start(self) -> Renderer:
+        """Launch the child (a failure to launch is a warning, at :meth:`results`)."""
+        self._stderr = tempfile.TemporaryFile(dir=self.scratch)
+        env = headless_environment()
+        env[_PARENT_ENV] = str(os.getpid())
+        try:
+            self._proc = subprocess.Popen(
+                _child_command(Path("-")), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                stderr=self._stderr, env=env,
+            )  # fmt: skip
+        except OSError as exc:
+            self._fail(f"cannot start the renderer ({_line(exc)}); no PNG renderings.")
+        return self
+
+    def submit(self, jobs: Sequence[dict[str, Any]]) -> None:
+        """Send the jobs (see :func:`render_jobs`); returns at once."""
+        if self._proc is None and not self._failed:
+            self.start()
+        self._jobs = [dict(j, vtu=str(j["vtu"]), png=str(j["png"])) for j in jobs]
+        self._deadline = time.monotonic() + self.timeout
+        if self._proc is None:
+            return
+        message = {"jobs": self._jobs, "results": str(self._results_path())}
+        try:
+            with self._proc.stdin as pipe:  # closing it tells the child that is all
+                pipe.write(json.dumps(message).encode("utf-8"))
+        except OSError:  # the child is gone already (a crash): reported by results()
+            pass
+
+    def results(self) -> list[dict[str, Any]] | None:
+        """Wait for the submitted jobs; the per-job results, or ``None`` (with one warning
+        line) when the child crashed, failed or timed out."""
+        if self._jobs is None:
+            self.submit([])
+        if self._failed:
+            return None
+        if not self._jobs:
+            return []
+        proc = self._proc
+        try:
+            proc.wait(timeout=max(self._deadline - time.monotonic(), 0.0))
+        except subprocess.TimeoutExpired:
+            self.close()
+            return self._fail(
+                f"rendering timed out after {self.timeout:g} s; no PNG renderings ({_FIX})."
+            )
+        out = self._results_path()
+        if proc.returncode != 0 or not out.is_file():
+            why = _exit_reason(proc.returncode)
+            last = _last_line(self._read_stderr())
+            return self._fail(
+                f"the renderer {why}{f' ({last})' if last else ''}; no PNG renderings "
+                f"were made: {_FIX}."
+            )
+        reply = json.loads(out.read_text(encoding="utf-8"))
+        self.times = dict(reply.get("times", {}))
+        results = reply["results"]
+        for r in results:
+            if not r.get("ok"):
+                self.warn(f"could not render {Path(r['png']).name}: {r.get('error')}.")
+        return results
+
+    def close(self) -> None:
+        """Kill the child if it still runs, and remove its temporary files."""
+        proc, self._proc = self._proc, None
+        if proc is not None:
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait()
+            if proc.stdin is not None and not proc.stdin.closed:
+                with contextlib.suppress(OSError):
+                    proc.stdin.close()
+        if self._stderr is not None:
+            self._stderr.close()
+            self._stderr = None
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+    def _results_path(self) -> Path:
+        return self.scratch / "results.json"
+
+    def _read_stderr(self) -> str:
+        if self._stderr is None:
+            return ""
+        self._stderr.seek(0)
+        return self._stderr.read().decode("utf-8", "replace")
+
+    def _fail(self, message: str) -> None:
+        self._failed = True
+        self.warn(message)
+        return None
+
+
 def render_safely(
     jobs: Sequence[dict[str, Any]],
     warn: Callable[[str], None] | None = None,
@@ -299,46 +522,12 @@ def render_safely(
     crashed, for instance with SIGSEGV for want of an OpenGL library, or timed out); in
     that case, and for each failed job, ``warn`` gets one line.
     """
-    warn = warn or (lambda s: None)
-    fix = (
-        "on a machine without a display install Mesa's EGL (apt-get install -y libegl1 "
-        "libegl-mesa0 libgl1-mesa-dri), see docs/meshes-and-rendering.md"
-    )
-    jobs = [dict(j, vtu=str(j["vtu"]), png=str(j["png"])) for j in jobs]
     if not jobs:
         return []
-    with tempfile.TemporaryDirectory(prefix="jerkfem-render-") as tmp:
-        spec = Path(tmp) / "jobs.json"
-        out = Path(tmp) / "results.json"
-        spec.write_text(json.dumps({"jobs": jobs, "results": str(out)}), encoding="utf-8")
-        try:
-            proc = subprocess.run(
-                _child_command(spec),
-                env=headless_environment(),
-                capture_output=True,
-                text=True,
-                timeout=timeout,
-                check=False,
-            )
-        except subprocess.TimeoutExpired:
-            warn(f"rendering timed out after {timeout:g} s; no PNG renderings ({fix}).")
-            return None
-        except OSError as exc:
-            warn(f"cannot start the renderer ({_line(exc)}); no PNG renderings.")
-            return None
-        if proc.returncode != 0 or not out.is_file():
-            why = _exit_reason(proc.returncode)
-            last = _last_line(proc.stderr)
-            warn(
-                f"the renderer {why}{f' ({last})' if last else ''}; no PNG renderings "
-                f"were made: {fix}."
-            )
-            return None
-        results = json.loads(out.read_text(encoding="utf-8"))
-    for r in results:
-        if not r.get("ok"):
-            warn(f"could not render {Path(r['png']).name}: {r.get('error')}.")
-    return results
+    with Renderer(warn, timeout) as renderer:
+        renderer.start()
+        renderer.submit(jobs)
+        return renderer.results()
 
 
 def _child_command(spec: Path) -> list[str]:
@@ -369,7 +558,77 @@ def _last_line(text: str) -> str:
     return (m.group(2) if m else line)[:200]
 
 
+def _die_with_parent() -> None:
+    """Exit when the parent that started this serving child is gone (Linux: at once, by
+    ``PR_SET_PDEATHSIG``; elsewhere at the end of stdin)."""
+    parent = os.environ.get(_PARENT_ENV)
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if parent and os.getppid() != int(parent):  # it died before prctl took effect
+        os._exit(0)
+
+
+def _warm_up(canvas: _Canvas) -> None:
+    """Draw one tiny picture like the real ones: the OpenGL context is made and the
+    shaders are compiled while the parent still works on the model."""
+    import pyvista as pv
+
+    x, y, z = np.meshgrid([0.0, 1.0, 2.0], [0.0, 1.0], [0.0, 0.1], indexing="ij")
+    points = np.column_stack([x.ravel(), y.ravel(), z.ravel()])  # node (i, j, k): 4i + 2j + k
+    hexes = [[n, n + 4, n + 6, n + 2, n + 1, n + 5, n + 7, n + 3] for n in (0, 4)]
+    grid = pv.UnstructuredGrid({pv.CellType.HEXAHEDRON: np.array(hexes)}, points)
+    u = np.zeros((grid.n_points, 3))
+    u[:, 2] = grid.points[:, 0]
+    with tempfile.TemporaryDirectory(prefix="jerkfem-warm-") as tmp:
+        _plot(
+            grid, u, np.abs(u[:, 2]), "warm-up", "warm-up", Path(tmp) / "w.png", None, None,
+            lambda s, drawn: "", canvas,
+        )  # fmt: skip
+
+
+def _cpu() -> float:
+    """User plus system CPU seconds of this process so far."""
+    t = os.times()
+    return t.user + t.system
+
+
+def _serve() -> int:
+    """``python -m fem.render -``: warm up, then render the jobs the parent sends."""
+    t0 = time.perf_counter()
+    _die_with_parent()
+    canvas = None
+    try:
+        try:
+            canvas = _Canvas()
+            _warm_up(canvas)
+        except Exception:  # then each job reports the error it meets
+            canvas = None
+        startup = time.perf_counter() - t0
+        text = sys.stdin.buffer.read()
+        if not text.strip():  # the parent needs no pictures after all
+            return 0
+        spec = json.loads(text)
+        t1 = time.perf_counter()
+        results = render_jobs(spec["jobs"], canvas)
+        times = {"startup_s": startup, "render_s": time.perf_counter() - t1, "cpu_s": _cpu()}
+        reply = json.dumps({"results": results, "times": times})
+        Path(spec["results"]).write_text(reply, encoding="utf-8")
+    except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent reports
+        return 130
+    finally:
+        if canvas is not None:
+            canvas.close()
+    return 0
+
+
 def _main(argv: Sequence[str]) -> int:
+    if list(argv) == ["-"]:
+        return _serve()
     spec = json.loads(Path(argv[0]).read_text(encoding="utf-8"))
     results = render_jobs(spec["jobs"])
     Path(spec["results"]).write_text(json.dumps(results), encoding="utf-8")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
 import time
 from pathlib import Path
 
@@ -25,7 +27,26 @@ def register(sub) -> None:
         action="store_true",
         help="run even when the memory estimate says the factorization will not fit",
     )
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, fast_exit=True)
+
+
+def process_age() -> float:
+    """Seconds since this process started (Linux; 0.0 where /proc cannot tell), to 10 ms."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()
+        started = int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22: start time
+        return max(time.clock_gettime(time.CLOCK_BOOTTIME) - started, 0.0)
+    except (OSError, ValueError, IndexError, AttributeError):
+        return 0.0
+
+
+def _modules_for_outputs(case) -> tuple[str, ...]:
+    """What only the output stage needs (scipy.optimize for the closed forms, meshio,
+    matplotlib for the figures): ``analyse`` imports them in a thread during the
+    factorization, which leaves the GIL and a core free."""
+    figures = ("fem.plot",) if case.output.plots and case.harmonic is not None else ()
+    return ("fem.analytic", "fem.io.outputs", *figures)
 
 
 def print_modes(an) -> None:
@@ -37,19 +58,40 @@ def print_modes(an) -> None:
 
 
 def run(args) -> int:
-    from fem.case import case_hash, load_case
-    from fem.io.outputs import write_outputs
-    from fem.io.staging import staged_directory
-    from fem.pipeline import analyse
-
     t0 = time.perf_counter()
+    stages = {}
+    if getattr(args, "from_shell", False):  # interpreter, CLI imports and argument parsing
+        stages["startup"] = process_age()
+    from fem.case import case_hash, load_case
+
     case = load_case(args.case, args.overrides)
     sha = case_hash(args.case, args.overrides)
+    stages["load case"] = time.perf_counter() - t0
+    from fem.io.renders import start_renderer
+
     out = args.out if args.out is not None else Path("results") / case.name
     echo(f"jerkfem {__version__}: {case.name} ({case.mesh.element}) -> {out}/")
-    an = analyse(case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"))
-    with staged_directory(out) as stage:
-        data = write_outputs(an, stage, sha, echo=echo)
+    # the renderer child imports pyvista and opens its OpenGL context while we solve;
+    # leaving the block (an error, Ctrl-C) kills it if it still runs
+    with contextlib.ExitStack() as stack:
+        renderer = start_renderer(case, echo)
+        if renderer is not None:
+            stack.enter_context(renderer)
+        t1 = time.perf_counter()
+        from fem.pipeline import analyse
+
+        stages["imports"] = time.perf_counter() - t1
+        an = analyse(
+            case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"),
+            preload=_modules_for_outputs(case),
+        )  # fmt: skip
+        t2 = time.perf_counter()
+        from fem.io.outputs import write_outputs  # preloaded: at most a wait for the thread
+        from fem.io.staging import staged_directory
+
+        stages["imports"] += time.perf_counter() - t2
+        with staged_directory(out) as stage:
+            data = write_outputs(an, stage, sha, echo=echo, renderer=renderer, timings=stages)
     print_modes(an)
     s = data["static_1g"]
     print(

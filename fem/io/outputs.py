@@ -7,17 +7,20 @@ probes.csv, calibration.csv, harmonic.vtu and PNG figures.
 
 from __future__ import annotations
 
-import threading
+import time
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from fem import __version__, plot
+from fem import __version__
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
+from fem.io.renders import collect_modes, mode_count, start_renderer, submit_modes
 from fem.io.report import markdown_report
 from fem.io.staging import write_text_atomic
 from fem.pipeline import Analysis
+from fem.render import Renderer
 from fem.sensor import G_ACCEL
 
 DEG = 180.0 / np.pi
@@ -123,87 +126,86 @@ def summary(an: Analysis, case_sha256: str) -> dict:
     return out
 
 
-def write_outputs(an: Analysis, directory: Path, case_sha256: str, echo=None) -> dict:
-    """Write every result file into ``directory`` (an empty staging directory)."""
+def write_outputs(
+    an: Analysis,
+    directory: Path,
+    case_sha256: str,
+    echo=None,
+    renderer: Renderer | None = None,
+    timings: Mapping[str, float] | None = None,
+) -> dict:
+    """Write every result file into ``directory`` (an empty staging directory).
+
+    ``renderer`` is the run's renderer child, started early (see :mod:`fem.io.renders`);
+    without one, a case that asks for mode renderings gets one started here (and
+    closed). It renders while the tables and figures are written. ``timings`` are stages
+    before the analysis (``startup``, ``load case``, ...), written into ``timings.json``
+    first, then the analysis' and the output stages.
+    """
     echo = echo or (lambda s: None)
     d = Path(directory)
+    stages = _Clock()
     data = summary(an, case_sha256)
     modal = an.modal
     m = an.model
     k = modal.frequencies_hz.size
-    cols = {"mode": np.arange(1, k + 1), "frequency_hz": modal.frequencies_hz}
-    for i, ax in enumerate("xyz"):
-        cols[f"participation_{ax}_sqrt_kg"] = modal.participation[:, i]
-    for i, ax in enumerate("xyz"):
-        cols[f"effective_mass_{ax}_kg"] = modal.effective_mass[:, i]
-    for i, ax in enumerate("xyz"):
-        cols[f"effective_mass_fraction_{ax}"] = modal.effective_mass_fraction[:, i]
-    write_csv(d / "modes.csv", cols)
-    shapes = m.node_displacements(modal.shapes)  # (n, 3, k)
-    if an.case.output.vtu:
-        fields = {}
-        for i in range(k):
-            u = shapes[:, :, i]
-            fields[f"mode_{i + 1}"] = u / max(np.abs(u).max(), 1e-300)
-        write_vtu(d / "modes.vtu", m.mesh, fields)
-    out = an.case.output
-    renderer = None
-    if out.plots and getattr(out, "render", True):
-        # the renderer is a child process: let it run while the figures and tables are
-        # written (two cores, two jobs), and wait for it before the HTML report needs it
-        renderer = threading.Thread(
-            target=render_modes, args=(an, d, getattr(out, "render_modes", 3), echo),
-            daemon=True,
-        )  # fmt: skip
-        renderer.start()
-    if an.harmonic is not None:
-        _write_harmonic(an, d)
-    write_text_atomic(d / "report.md", markdown_report(an, data))
-    if renderer is not None:
-        renderer.join()
+    own = None
+    if renderer is None and mode_count(an.case, k):
+        renderer = own = start_renderer(an.case, echo)
+    try:
+        cols = {"mode": np.arange(1, k + 1), "frequency_hz": modal.frequencies_hz}
+        for i, ax in enumerate("xyz"):
+            cols[f"participation_{ax}_sqrt_kg"] = modal.participation[:, i]
+        for i, ax in enumerate("xyz"):
+            cols[f"effective_mass_{ax}_kg"] = modal.effective_mass[:, i]
+        for i, ax in enumerate("xyz"):
+            cols[f"effective_mass_fraction_{ax}"] = modal.effective_mass_fraction[:, i]
+        write_csv(d / "modes.csv", cols)
+        if an.case.output.vtu:
+            shapes = m.node_displacements(modal.shapes)  # (n, 3, k)
+            fields = {}
+            for i in range(k):
+                u = shapes[:, :, i]
+                fields[f"mode_{i + 1}"] = u / max(np.abs(u).max(), 1e-300)
+            write_vtu(d / "modes.vtu", m.mesh, fields)
+        n_render = submit_modes(renderer, an, d) if renderer is not None else 0
+        stages.lap("write modes")
+        if an.harmonic is not None:
+            _write_harmonic(an, d, stages)
+        write_text_atomic(d / "report.md", markdown_report(an, data))
+        stages.lap("write report.md")
+        if renderer is not None:
+            collect_modes(renderer, n_render, echo)
+            stages.lap("render wait")
+    finally:
+        if own is not None:
+            own.close()
     write_text_atomic(d / "report.html", html_report(an, data, d))
-    write_json(d / "timings.json", {"stages_s": an.timings})  # kept out of the summary:
+    stages.lap("write report.html")
+    times = {**(timings or {}), **an.timings, **stages.times}
+    record = {"stages_s": times}
+    if renderer is not None and renderer.times:
+        record["renderer_s"] = renderer.times  # the child's own time, overlapping the above
+    write_json(d / "timings.json", record)  # kept out of the summary:
     write_json(d / "summary.json", data)  # two runs of one case give identical summaries
     echo(f"  wrote {len(list(d.iterdir()))} files")
     return data
 
 
-def render_modes(an: Analysis, d: Path, count: int, echo=None) -> list[Path]:
-    """``mode_1.png`` ... for the first ``count`` modes, rendered off-screen in a child
-    process (see :mod:`fem.render`); a machine that cannot render gets a warning line
-    through ``echo`` and no PNGs, never an error. Returns the files written."""
-    import tempfile
-    import time
+class _Clock:
+    """Wall time of consecutive output stages (``lap(name)`` ends one)."""
 
-    from fem.render import render_safely
+    def __init__(self) -> None:
+        self.times: dict[str, float] = {}
+        self._t = time.perf_counter()
 
-    echo = echo or (lambda s: None)
-    n = min(int(count), an.modal.frequencies_hz.size)
-    if n <= 0:
-        return []
-    with tempfile.TemporaryDirectory(prefix="jerkfem-modes-") as tmp:
-        vtu = d / "modes.vtu"
-        if not vtu.is_file():  # output.vtu is off: a private copy to render from
-            vtu = Path(tmp) / "modes.vtu"
-            shapes = an.model.node_displacements(an.modal.shapes[:, :n])
-            fields = {
-                f"mode_{i + 1}": shapes[:, :, i] / max(np.abs(shapes[:, :, i]).max(), 1e-300)
-                for i in range(n)
-            }
-            write_vtu(vtu, an.model.mesh, fields)
-        jobs = [
-            {"kind": "mode", "vtu": vtu, "mode": i + 1, "png": d / f"mode_{i + 1}.png",
-             "frequency_hz": float(an.modal.frequencies_hz[i])}
-            for i in range(n)
-        ]  # fmt: skip
-        t0 = time.perf_counter()
-        results = render_safely(jobs, warn=lambda msg: echo(f"  warning: {msg}"))
-    done = [Path(r["png"]) for r in results or () if r.get("ok")]
-    echo(f"  render {len(done)} of {n} mode shapes: {time.perf_counter() - t0:.2f} s")
-    return done
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self.times[name] = self.times.get(name, 0.0) + now - self._t
+        self._t = now
 
 
-def _write_harmonic(an: Analysis, d: Path) -> None:
+def _write_harmonic(an: Analysis, d: Path, stages: _Clock) -> None:
     h = an.harmonic
     s = h.sensitivity
     f = h.freq_hz
@@ -257,8 +259,12 @@ def _write_harmonic(an: Analysis, d: Path) -> None:
             fields[f"{tag}_amplitude"] = np.abs(u)
             fields[f"{tag}_phase_deg"] = np.angle(u, deg=True)
         write_vtu(d / "harmonic.vtu", an.model.mesh, fields)
+    stages.lap("write harmonic tables")
     if an.case.output.plots:
+        from fem import plot  # matplotlib: imported only by runs that draw
+
         band = an.case.sensor.band_hz
         plot.bode(d / "bode.png", h, an.modal.frequencies_hz, band)
         plot.levels(d / "levels.png", h)
         plot.calibration(d / "calibration.png", c)
+        stages.lap("write figures")
