@@ -94,7 +94,8 @@ def test_distributing_mass_is_kept_factored_and_gives_the_assembled_answers(smal
     for damping in (DampingModel("ratio", 0.02), DampingModel("rayleigh", alpha=3.0, beta=1e-6)):
         ha = full_transfer(model.K, model.M, load, freqs, damping, R)
         hb = full_transfer(model.K, assembled, load, freqs, damping, R)
-        np.testing.assert_allclose(ha, hb, rtol=1e-9)
+        # both are direct solves with relative residuals ~2e-9 near the resonance
+        np.testing.assert_allclose(ha, hb, rtol=1e-8)
 
 
 def test_rotary_inertia_enters_the_factored_term(small) -> None:

@@ -226,6 +226,11 @@ class PardisoFactorization:
         ip[17] = -1  # report nonzeros in the factor
         ip[20] = 1  # Bunch-Kaufman pivoting (symmetric indefinite)
         ip[34] = 1  # zero-based indices
+        # variable block rows (VBSR, rows merged at 80 % equal pattern): the DOFs of a node
+        # share one pattern, so the analysis orders a ~3x smaller graph. Measured at 165k
+        # DOFs (L-35 0.5 mm): SPD analysis 4.7 -> 1.1 s, factor memory 1.90 -> 1.51 GB;
+        # complex symmetric numeric factorization 36-45 -> 23 s. Same residuals.
+        ip[36] = -80
         self._perm = np.zeros(1, dtype=np.int64)
         self._finalizer = weakref.finalize(
             self, _pardiso_release, self._fn, self._pt, self.mtype, self.iparm

@@ -116,7 +116,7 @@ def solve_modal(
             with single_threaded_blas():
                 vals, vecs = spla.eigsh(
                     K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
-                    ncv=min(n - 1, max(2 * n_modes + 1, 24)),
+                    ncv=min(n - 1, max(2 * n_modes + 1, 20)),  # 21 solves for 6 modes
                     v0=np.random.default_rng(0).standard_normal(n),  # reproducible runs
                 )  # fmt: skip
         except spla.ArpackNoConvergence as exc:
