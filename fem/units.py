@@ -22,12 +22,30 @@ from __future__ import annotations
 import functools
 import math
 import re
+import sys
 from dataclasses import dataclass
 from typing import Any
 
-import pint
-
 from fem.errors import CaseError
+
+
+def _import_pint():
+    """``import pint``, without the dask import its compat module makes when dask is
+    installed (a tenth of a second, for dask arrays of quantities that jerkfem never
+    makes); later imports of dask are unaffected."""
+    if "dask" in sys.modules or "pint" in sys.modules:
+        import pint
+
+        return pint
+    sys.modules["dask"] = None  # importlib.util.find_spec("dask") -> None while it lasts
+    try:
+        import pint
+    finally:
+        del sys.modules["dask"]
+    return pint
+
+
+pint = _import_pint()
 
 G_ACCEL = 9.80665
 """Standard gravity in m/s^2: 1 G."""
@@ -38,8 +56,14 @@ _MAX_TEXT = 200
 
 
 def _make_registry() -> pint.UnitRegistry:
-    """Build the module's registry with ``G`` meaning standard gravity."""
-    reg = pint.UnitRegistry(on_redefinition="ignore")
+    """Build the module's registry with ``G`` meaning standard gravity.
+
+    pint caches its parsed definition files in the user's cache folder (0.15 s to parse
+    them, 0.02 s to load them); without a usable cache folder it parses them."""
+    try:
+        reg = pint.UnitRegistry(on_redefinition="ignore", cache_folder=":auto:")
+    except Exception:  # no writable cache folder, or a damaged cache file
+        reg = pint.UnitRegistry(on_redefinition="ignore")
     reg.define(f"standard_gravity_G = {G_ACCEL!r} m/s^2 = G")
     if hasattr(reg, "_on_redefinition"):  # later accidental redefinitions should be loud
         reg._on_redefinition = "raise"
