@@ -39,15 +39,21 @@ def main(argv: list[str] | None = None) -> int:
     Called without ``argv`` (the ``jerkfem`` program), a command that asks for it with
     ``fast_exit=True`` (``run``) ends the process right here once its files are written
     and its output flushed: tearing down numba, scipy, pint and matplotlib would take
-    another 0.5 s for nothing.
+    another 0.5 s for nothing (not under a profiler or tracer: see :func:`_observed`).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
     args.from_shell = argv is None  # the process is this command (timings count its startup)
     code = _dispatch(args)
-    if args.from_shell and getattr(args, "fast_exit", False):
+    if args.from_shell and getattr(args, "fast_exit", False) and not _observed():
         _exit_now(code)
     return code
+
+
+def _observed() -> bool:
+    """True under a profiler or tracer (cProfile, coverage, a debugger), whose results
+    are written at the interpreter's exit, or with ``JERKFEM_FULL_EXIT`` set."""
+    return bool(sys.getprofile() or sys.gettrace() or os.environ.get("JERKFEM_FULL_EXIT"))
 
 
 def _exit_now(code: int) -> None:

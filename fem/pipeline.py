@@ -158,6 +158,7 @@ def analyse(
     force: bool = False,
     warn: Callable[[str], None] | None = None,
     preload: Sequence[str] = (),
+    on_modal: Callable[[Model, ModalResult], None] | None = None,
 ) -> Analysis:
     """Run everything the case asks for and return the results as plain data.
 
@@ -165,7 +166,8 @@ def analyse(
     ``progress`` (default: when ``echo`` is given) shows a bar for full harmonic solves.
     ``preload`` names modules the caller needs afterwards (matplotlib for the figures):
     a background thread imports them while the factorization runs, which releases the
-    GIL and leaves the second core idle.
+    GIL and leaves the second core idle. ``on_modal(model, modal)`` is called as soon
+    as the modes are known (``jerkfem run`` starts rendering them then).
     """
     progress = echo is not None if progress is None else bool(progress)
     st = Stages(echo)
@@ -202,6 +204,8 @@ def analyse(
             f"mode(s) ({freqs}); fix more of the structure (the 'fixed' set) or tie loose "
             "parts and point masses to it."
         )
+    if on_modal is not None:
+        on_modal(model, modal)
     direction = case.harmonic.direction if case.harmonic else "z"
     d = AXES[direction]
     load_unit = -model.influence[:, d]  # per unit base acceleration along d

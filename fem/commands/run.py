@@ -67,16 +67,17 @@ def run(args) -> int:
     case = load_case(args.case, args.overrides)
     sha = case_hash(args.case, args.overrides)
     stages["load case"] = time.perf_counter() - t0
-    from fem.io.renders import start_renderer
+    from fem.io.renders import ModeRenderings
 
     out = args.out if args.out is not None else Path("results") / case.name
     echo(f"jerkfem {__version__}: {case.name} ({case.mesh.element}) -> {out}/")
-    # the renderer child imports pyvista and opens its OpenGL context while we solve;
-    # leaving the block (an error, Ctrl-C) kills it if it still runs
+    # the renderer child imports pyvista and opens its OpenGL context while we solve,
+    # and renders the modes as soon as they exist; leaving the block (an error, Ctrl-C)
+    # kills it if it still runs
     with contextlib.ExitStack() as stack:
-        renderer = start_renderer(case, echo)
-        if renderer is not None:
-            stack.enter_context(renderer)
+        renderings = ModeRenderings.start(case, echo)
+        if renderings is not None:
+            stack.enter_context(renderings)
         t1 = time.perf_counter()
         from fem.pipeline import analyse
 
@@ -84,6 +85,7 @@ def run(args) -> int:
         an = analyse(
             case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"),
             preload=_modules_for_outputs(case),
+            on_modal=None if renderings is None else renderings.submit,
         )  # fmt: skip
         t2 = time.perf_counter()
         from fem.io.outputs import write_outputs  # preloaded: at most a wait for the thread
@@ -91,7 +93,7 @@ def run(args) -> int:
 
         stages["imports"] += time.perf_counter() - t2
         with staged_directory(out) as stage:
-            data = write_outputs(an, stage, sha, echo=echo, renderer=renderer, timings=stages)
+            data = write_outputs(an, stage, sha, echo=echo, renderings=renderings, timings=stages)
     print_modes(an)
     s = data["static_1g"]
     print(

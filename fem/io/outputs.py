@@ -16,11 +16,10 @@ import numpy as np
 from fem import __version__
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
-from fem.io.renders import collect_modes, mode_count, start_renderer, submit_modes
+from fem.io.renders import ModeRenderings, copy_modes_vtu, mode_fields
 from fem.io.report import markdown_report
 from fem.io.staging import write_text_atomic
 from fem.pipeline import Analysis
-from fem.render import Renderer
 from fem.sensor import G_ACCEL
 
 DEG = 180.0 / np.pi
@@ -131,28 +130,29 @@ def write_outputs(
     directory: Path,
     case_sha256: str,
     echo=None,
-    renderer: Renderer | None = None,
+    renderings: ModeRenderings | None = None,
     timings: Mapping[str, float] | None = None,
 ) -> dict:
     """Write every result file into ``directory`` (an empty staging directory).
 
-    ``renderer`` is the run's renderer child, started early (see :mod:`fem.io.renders`);
-    without one, a case that asks for mode renderings gets one started here (and
-    closed). It renders while the tables and figures are written. ``timings`` are stages
-    before the analysis (``startup``, ``load case``, ...), written into ``timings.json``
-    first, then the analysis' and the output stages.
+    ``renderings`` are the run's mode renderings, started early and usually submitted
+    already (see :mod:`fem.io.renders`); without them, a case that asks for renderings
+    gets them started here (and closed). They render while the tables and figures are
+    written. ``timings`` are stages before the analysis (``startup``, ``load case``,
+    ...), written into ``timings.json`` first, then the analysis' and the output stages.
     """
     echo = echo or (lambda s: None)
     d = Path(directory)
     stages = _Clock()
     data = summary(an, case_sha256)
     modal = an.modal
-    m = an.model
     k = modal.frequencies_hz.size
     own = None
-    if renderer is None and mode_count(an.case, k):
-        renderer = own = start_renderer(an.case, echo)
+    if renderings is None:
+        renderings = own = ModeRenderings.start(an.case, echo)
     try:
+        if renderings is not None:
+            renderings.submit(an.model, modal)  # unless analyse did already
         cols = {"mode": np.arange(1, k + 1), "frequency_hz": modal.frequencies_hz}
         for i, ax in enumerate("xyz"):
             cols[f"participation_{ax}_sqrt_kg"] = modal.participation[:, i]
@@ -161,21 +161,15 @@ def write_outputs(
         for i, ax in enumerate("xyz"):
             cols[f"effective_mass_fraction_{ax}"] = modal.effective_mass_fraction[:, i]
         write_csv(d / "modes.csv", cols)
-        if an.case.output.vtu:
-            shapes = m.node_displacements(modal.shapes)  # (n, 3, k)
-            fields = {}
-            for i in range(k):
-                u = shapes[:, :, i]
-                fields[f"mode_{i + 1}"] = u / max(np.abs(u).max(), 1e-300)
-            write_vtu(d / "modes.vtu", m.mesh, fields)
-        n_render = submit_modes(renderer, an, d) if renderer is not None else 0
+        if an.case.output.vtu and not copy_modes_vtu(renderings, d / "modes.vtu"):
+            write_vtu(d / "modes.vtu", an.model.mesh, mode_fields(an.model, modal))
         stages.lap("write modes")
         if an.harmonic is not None:
             _write_harmonic(an, d, stages)
         write_text_atomic(d / "report.md", markdown_report(an, data))
         stages.lap("write report.md")
-        if renderer is not None:
-            collect_modes(renderer, n_render, echo)
+        if renderings is not None:
+            renderings.collect(d)
             stages.lap("render wait")
     finally:
         if own is not None:
@@ -184,8 +178,8 @@ def write_outputs(
     stages.lap("write report.html")
     times = {**(timings or {}), **an.timings, **stages.times}
     record = {"stages_s": times}
-    if renderer is not None and renderer.times:
-        record["renderer_s"] = renderer.times  # the child's own time, overlapping the above
+    if renderings is not None and renderings.renderer.times:
+        record["renderer_s"] = renderings.renderer.times  # the child's own, overlapping
     write_json(d / "timings.json", record)  # kept out of the summary:
     write_json(d / "summary.json", data)  # two runs of one case give identical summaries
     echo(f"  wrote {len(list(d.iterdir()))} files")
