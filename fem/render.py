@@ -325,7 +325,8 @@ def render_jobs(
 
     A job is ``{"kind": "mode", "vtu": PATH, "mode": N, "png": PATH, "scale": S|None,
     "camera": C|None, "frequency_hz": F|None}`` or ``{"kind": "probe", "vtu": PATH,
-    "frequency_hz": F, "png": PATH, "scale": ..., "camera": ...}``.
+    "frequency_hz": F, "png": PATH, "scale": ..., "camera": ...}``; either may ask for
+    ``"thumbnail": {"png": PATH, "width": W}`` too (see :func:`thumbnail_png`).
     """
     results = []
     grids: dict[str, Any] = {}
@@ -346,13 +347,46 @@ def render_jobs(
                         job["vtu"], float(job["frequency_hz"]), job["png"], job.get("scale"),
                         job.get("camera"), **shared,
                     )  # fmt: skip
-                results.append({"ok": True, "png": str(job["png"]), "scale": s})
+                result = {"ok": True, "png": str(job["png"]), "scale": s}
+                with contextlib.suppress(Exception):  # the parent makes it if need be
+                    result["thumbnail"] = _thumbnail(job)
+                results.append(result)
             except Exception as exc:  # reported to the parent, one line per job
                 results.append({"ok": False, "png": str(job.get("png")), "error": _line(exc)})
     finally:
         if own and canvas is not None:
             canvas.close()
     return results
+
+
+def thumbnail_png(raw: bytes, width: int) -> bytes:
+    """A PNG (bytes) scaled down to ``width`` pixels wide (RGB, optimised), or ``raw``
+    itself when it is that narrow already, or unreadable, or Pillow is missing."""
+    import io
+
+    try:
+        from PIL import Image
+
+        with Image.open(io.BytesIO(raw)) as im:
+            if im.width <= width:
+                return raw
+            im = im.convert("RGB")
+            im.thumbnail((width, width * im.height // im.width))
+            buf = io.BytesIO()
+            im.save(buf, format="PNG", optimize=True)
+            return buf.getvalue()
+    except Exception:  # no Pillow or an unreadable PNG: use it as it is
+        return raw
+
+
+def _thumbnail(job: dict[str, Any]) -> str | None:
+    """Write the thumbnail a job asks for (``{"png": PATH, "width": W}``); its path."""
+    spec = job.get("thumbnail")
+    if not spec:
+        return None
+    out = Path(spec["png"])
+    out.write_bytes(thumbnail_png(Path(job["png"]).read_bytes(), int(spec["width"])))
+    return str(out)
 
 
 def _line(exc: BaseException) -> str:

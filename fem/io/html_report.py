@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import base64
 import html
-import io
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from fem import __version__
 from fem.io import report
+from fem.render import thumbnail_png
 
 __all__ = ["html_report", "SECTIONS"]
 
@@ -72,24 +72,21 @@ def _table(header: Sequence[str], rows: Sequence[Sequence], extra: Sequence[str]
     return "\n".join(out)
 
 
-def _data_uri(png: Path, width: int | None = None) -> str | None:
-    """The PNG as a data URI, optionally downscaled to ``width`` pixels (thumbnails)."""
+#: width (px) of the mode thumbnails in the modes table
+THUMBNAIL_WIDTH = 360
+
+
+def _data_uri(png: Path, width: int | None = None, ready: Path | None = None) -> str | None:
+    """The PNG as a data URI, optionally downscaled to ``width`` pixels (thumbnails;
+    ``ready``: that thumbnail made already, by the renderer, see :func:`thumbnail_png`)."""
     if not png.is_file():
         return None
-    raw = png.read_bytes()
-    if width is not None:
-        try:
-            from PIL import Image
-
-            with Image.open(io.BytesIO(raw)) as im:
-                if im.width > width:
-                    im = im.convert("RGB")
-                    im.thumbnail((width, width * im.height // im.width))
-                    buf = io.BytesIO()
-                    im.save(buf, format="PNG", optimize=True)
-                    raw = buf.getvalue()
-        except Exception:  # no Pillow or an unreadable PNG: embed it as it is
-            pass
+    if width is not None and ready is not None and ready.is_file():
+        raw = ready.read_bytes()
+    else:
+        raw = png.read_bytes()
+        if width is not None:
+            raw = thumbnail_png(raw, width)
     return "data:image/png;base64," + base64.b64encode(raw).decode("ascii")
 
 
@@ -176,13 +173,13 @@ def _model_section(an, data: dict) -> list[str]:
     return out
 
 
-def _modes_section(an, directory: Path) -> list[str]:
+def _modes_section(an, directory: Path, thumbnails: Mapping[str, Path]) -> list[str]:
     header, rows = report.mode_rows(an)
     thumbs, figures = [], []
     for row in rows:
         k = int(row[0])
         png = directory / f"mode_{k}.png"
-        uri = _data_uri(png, width=360)
+        uri = _data_uri(png, THUMBNAIL_WIDTH, thumbnails.get(png.name))
         if uri is None:
             thumbs.append('<td class="thumb">–</td>')
             continue
@@ -201,8 +198,16 @@ def _modes_section(an, directory: Path) -> list[str]:
     return out
 
 
-def html_report(analysis, summary_data: dict, directory: str | Path) -> str:
-    """The HTML report of a run; figures are read from ``directory`` and embedded."""
+def html_report(
+    analysis,
+    summary_data: dict,
+    directory: str | Path,
+    thumbnails: Mapping[str, Path] | None = None,
+) -> str:
+    """The HTML report of a run; figures are read from ``directory`` and embedded.
+    ``thumbnails`` maps PNG names (``mode_1.png``) to their thumbnails, where made
+    already (:func:`fem.render.thumbnail_png`, THUMBNAIL_WIDTH wide); the others are
+    made here."""
     an, data, d = analysis, summary_data, Path(directory)
     case = an.case
     title = f"jerkfem report: {case.name}"
@@ -225,7 +230,7 @@ def html_report(analysis, summary_data: dict, directory: str | Path) -> str:
         body.extend(parts)
 
     section("model", _model_section(an, data))
-    section("modes", _modes_section(an, d))
+    section("modes", _modes_section(an, d, thumbnails or {}))
     section(
         "closed-form",
         [

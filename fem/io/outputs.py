@@ -171,11 +171,12 @@ def write_outputs(
         if renderings is not None:
             renderings.collect(d)
             stages.lap("render wait")
+        thumbnails = renderings.thumbnails if renderings is not None else {}
+        write_text_atomic(d / "report.html", html_report(an, data, d, thumbnails))
+        stages.lap("write report.html")
     finally:
         if own is not None:
             own.close()
-    write_text_atomic(d / "report.html", html_report(an, data, d))
-    stages.lap("write report.html")
     times = {**(timings or {}), **an.timings, **stages.times}
     record = {"stages_s": times}
     if renderings is not None and renderings.renderer.times:

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fem.io.html_report import THUMBNAIL_WIDTH
 from fem.render import Renderer
 
 Echo = Callable[[str], None]
@@ -60,6 +61,8 @@ class ModeRenderings:
         self.modes_vtu: Path | None = None
         self._pngs: list[Path] = []
         self._submitted = False
+        #: PNG name -> its thumbnail for report.html, made by the renderer (see collect)
+        self.thumbnails: dict[str, Path] = {}
 
     @classmethod
     def start(cls, case, echo: Echo | None = None) -> ModeRenderings | None:
@@ -103,22 +106,26 @@ class ModeRenderings:
                     "mode": i + 1,
                     "png": png,
                     "frequency_hz": float(modal.frequencies_hz[i]),
+                    "thumbnail": {"png": str(_thumb(png)), "width": THUMBNAIL_WIDTH},
                 }
                 for i, png in enumerate(self._pngs)
-            ]  # fmt: skip
+            ]
         )
 
     def collect(self, d: Path) -> list[Path]:
         """Wait for the renderings and copy them into ``d``; the PNGs there (a renderer
-        that crashed has said so in one warning line and made none)."""
+        that crashed has said so in one warning line and made none). Their thumbnails
+        for report.html stay in the private directory (``thumbnails``) until ``close``."""
         t0 = time.perf_counter()
         results = self.renderer.results()
-        made = {Path(r["png"]) for r in results or () if r.get("ok")}
+        made = {Path(r["png"]): r for r in results or () if r.get("ok")}
         done = []
         for png in self._pngs:
             if png in made:
                 _copy(png, Path(d) / png.name)
                 done.append(Path(d) / png.name)
+                if made[png].get("thumbnail"):
+                    self.thumbnails[png.name] = Path(made[png]["thumbnail"])
         if self._pngs:
             child = self.renderer.times
             took = f"{child['render_s']:.2f} s in the renderer, " if "render_s" in child else ""
@@ -130,6 +137,10 @@ class ModeRenderings:
 
     def close(self) -> None:
         self.renderer.close()
+
+
+def _thumb(png: Path) -> Path:
+    return png.with_name(f"{png.stem}.thumb.png")
 
 
 def _copy(src: Path, dst: Path) -> None:
