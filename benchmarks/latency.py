@@ -1,0 +1,190 @@
+"""Benchmark: wall time, CPU and peak memory of a whole ``jerkfem run``, and where it goes.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/latency.py [CASE] [-n 3] [--set KEY=VALUE ...]
+        [--json benchmarks/results/latency.json]
+
+Runs ``jerkfem run CASE --out TMP`` (default ``cases/l35.yaml``) once to warm the numba
+cache and the OS file cache, then ``-n`` times, each in its own subprocess (``--repo
+DIR``: the ``fem`` package of another checkout, for instance a ``git worktree`` of an
+older commit), and prints
+
+1. per run and as the median: wall time, CPU time (user + system, the renderer child
+   included) and peak RSS (the largest single process, as ``/usr/bin/time`` reports it);
+2. the median wall time of each stage, from the run's ``timings.json``: interpreter and
+   imports (``startup``, ``load case``, ``imports``), assembly, factorization, eigsh
+   (``modal solve``), static solve, harmonic sweep, tables and VTU files, figures, the
+   wait for the mode renderings, ``report.html``, and ``other`` (the wall time no stage
+   accounts for: swapping the results directory in, exit); then the renderer child's own
+   start-up (pyvista import, OpenGL context, warm-up picture) and rendering time and
+   CPU, which overlap the stages above.
+
+The machine's load average is printed before and after: on a shared machine the CPU
+times are steadier than the wall times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+CASE = REPO / "cases" / "l35.yaml"
+
+#: report rows: label -> the timings.json stages summed into it
+GROUPS: dict[str, tuple[str, ...]] = {
+    "interpreter + imports": ("startup", "load case", "imports"),
+    "assembly": ("assemble model",),
+    "factor K - sigma M": ("factor K - sigma M",),
+    "eigsh (modal solve)": ("modal solve",),
+    "static solve": ("static solve",),
+    "harmonic sweep": ("harmonic sweep",),
+    "tables, VTU, report.md": ("write modes", "write harmonic tables", "write report.md"),
+    "figures (PNG)": ("write figures",),
+    "wait for renderings": ("render wait",),
+    "report.html": ("write report.html",),
+}
+CHILD = {"startup_s": "start-up", "render_s": "renderings", "cpu_s": "CPU (user + system)"}
+
+
+@dataclass
+class Run:
+    wall_s: float
+    cpu_s: float
+    peak_rss_mb: float
+    stages_s: dict[str, float] = field(default_factory=dict)
+    renderer_s: dict[str, float] = field(default_factory=dict)
+    files: list[str] = field(default_factory=list)
+
+
+def command(case: Path, out: Path, overrides: Sequence[str], repo: Path | None) -> list[str]:
+    """``jerkfem run`` through the console script next to this interpreter, or
+    ``python -m fem.cli`` of another checkout ``repo``."""
+    script = Path(sys.executable).with_name("jerkfem")
+    if repo is None and script.is_file():
+        head = [str(script)]
+    else:
+        head = [sys.executable, "-m", "fem.cli"]
+    sets = [a for kv in overrides for a in ("--set", kv)]
+    return [*head, "run", str(case), "--out", str(out), *sets]
+
+
+def run_once(case: Path, overrides: Sequence[str], repo: Path | None = None) -> Run:
+    """One run in a subprocess: wall, CPU and peak RSS from wait4, stages from its
+    timings.json."""
+    tmp = Path(tempfile.mkdtemp(prefix="jerkfem-latency-"))
+    env = dict(os.environ)
+    if repo is not None:  # its fem package ahead of the installed (editable) one
+        env["PYTHONPATH"] = os.pathsep.join([str(repo), env.get("PYTHONPATH", "")]).rstrip(":")
+    try:
+        out = tmp / "results"
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(
+            command(case, out, overrides, repo), cwd=repo or REPO, stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE, env=env,
+        )  # fmt: skip
+        err = proc.stderr.read()
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode != 0:
+            raise SystemExit(f"jerkfem run failed ({proc.returncode}):\n{err.decode()[-2000:]}")
+        timings = json.loads((out / "timings.json").read_text())
+        return Run(
+            wall_s=wall, cpu_s=usage.ru_utime + usage.ru_stime,
+            peak_rss_mb=usage.ru_maxrss / 1024, stages_s=timings.get("stages_s", {}),
+            renderer_s=timings.get("renderer_s", {}), files=sorted(p.name for p in out.iterdir()),
+        )  # fmt: skip
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def grouped(run: Run) -> dict[str, float]:
+    """The report rows of one run, with ``other`` = wall time minus all stages."""
+    rows = {label: sum(run.stages_s.get(s, 0.0) for s in names) for label, names in GROUPS.items()}
+    known = {s for names in GROUPS.values() for s in names}
+    extra = {s: t for s, t in run.stages_s.items() if s not in known}
+    rows.update(extra)
+    rows["other (exit, directory swap, ...)"] = run.wall_s - sum(run.stages_s.values())
+    return rows
+
+
+def median(values: Sequence[float]) -> float:
+    return statistics.median(values) if values else float("nan")
+
+
+def load_average() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
+
+
+def print_table(runs: Sequence[Run]) -> None:
+    print(f"{'run':>6}  {'wall (s)':>9}  {'CPU (s)':>8}  {'peak RSS (MB)':>13}")
+    for i, r in enumerate(runs, 1):
+        print(f"{i:>6}  {r.wall_s:>9.2f}  {r.cpu_s:>8.2f}  {r.peak_rss_mb:>13.0f}")
+    print(
+        f"{'median':>6}  {median([r.wall_s for r in runs]):>9.2f}  "
+        f"{median([r.cpu_s for r in runs]):>8.2f}  {median([r.peak_rss_mb for r in runs]):>13.0f}"
+    )
+
+
+def print_breakdown(runs: Sequence[Run]) -> None:
+    rows = [grouped(r) for r in runs]
+    labels = list(dict.fromkeys(k for row in rows for k in row))
+    wall = median([r.wall_s for r in runs])
+    print(f"\n{'stage (median wall s)':<36}  {'s':>6}  {'share':>6}")
+    for label in labels:
+        t = median([row.get(label, 0.0) for row in rows])
+        print(f"{label:<36}  {t:>6.2f}  {t / wall:>6.0%}")
+    child = [r.renderer_s for r in runs if r.renderer_s]
+    if child:
+        print("renderer child (overlaps the stages above):")
+        for key, label in CHILD.items():
+            values = [c[key] for c in child if key in c]
+            if values:
+                print(f"  {label:<34}  {median(values):>6.2f}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("case", nargs="?", type=Path, default=CASE)
+    p.add_argument("-n", "--runs", type=int, default=3, help="measured runs (default 3)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--json", type=Path, default=None, help="also write the runs as JSON")
+    p.add_argument(
+        "--repo", type=Path, default=None, metavar="DIR",
+        help="run another checkout's jerkfem (python -m fem.cli with DIR first on "
+        "PYTHONPATH), e.g. a git worktree of an older commit for a before/after table",
+    )  # fmt: skip
+    args = p.parse_args(argv)
+    case = args.case.resolve()
+    repo = None if args.repo is None else args.repo.resolve()
+    print(f"case {case.relative_to(REPO) if case.is_relative_to(REPO) else case}; "
+          f"{os.cpu_count()} CPUs; load average before: {load_average()}")  # fmt: skip
+    run_once(case, args.overrides, repo)  # warm-up: numba cache, file cache
+    runs = [run_once(case, args.overrides, repo) for _ in range(args.runs)]
+    print(f"load average after: {load_average()}\n")
+    print_table(runs)
+    print_breakdown(runs)
+    print(f"\nfiles written ({len(runs[0].files)}): {' '.join(runs[0].files)}")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps([asdict(r) for r in runs], indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
