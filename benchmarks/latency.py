@@ -44,12 +44,12 @@ CASE = REPO / "cases" / "l35.yaml"
 
 #: report rows: label -> the timings.json stages summed into it
 GROUPS: dict[str, tuple[str, ...]] = {
-    "interpreter + imports": ("startup", "load case", "imports"),
+    "interpreter + imports": ("startup", "load case", "imports", "import matplotlib"),
     "assembly": ("assemble model",),
     "factor K - sigma M": ("factor K - sigma M",),
     "eigsh (modal solve)": ("modal solve",),
     "static solve": ("static solve",),
-    "harmonic sweep": ("harmonic sweep",),
+    "harmonic sweep, closed forms": ("harmonic sweep", "closed forms"),
     "tables, VTU, report.md": ("write modes", "write harmonic tables", "write report.md"),
     "figures (PNG)": ("write figures",),
     "wait for renderings": ("render wait",),

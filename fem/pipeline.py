@@ -3,12 +3,9 @@ harmonic -> sensor quantities. No files are written here (see ``fem.io.report``)
 
 from __future__ import annotations
 
-import contextlib
-import importlib
 import sys
-import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -157,17 +154,14 @@ def analyse(
     progress=None,
     force: bool = False,
     warn: Callable[[str], None] | None = None,
-    preload: Sequence[str] = (),
     on_modal: Callable[[Model, ModalResult], None] | None = None,
 ) -> Analysis:
     """Run everything the case asks for and return the results as plain data.
 
     ``force`` skips the memory guard; ``warn`` receives each warning as it arises;
     ``progress`` (default: when ``echo`` is given) shows a bar for full harmonic solves.
-    ``preload`` names modules the caller needs afterwards (matplotlib for the figures):
-    a background thread imports them while the factorization runs, which releases the
-    GIL and leaves the second core idle. ``on_modal(model, modal)`` is called as soon
-    as the modes are known (``jerkfem run`` starts rendering them then).
+    ``on_modal(model, modal)`` is called as soon as the modes are known (``jerkfem run``
+    starts rendering them then).
     """
     progress = echo is not None if progress is None else bool(progress)
     st = Stages(echo)
@@ -188,8 +182,6 @@ def analyse(
     shift = None if shift_hz is None else (2 * np.pi * shift_hz) ** 2
     kind = "spd" if shift is None else "real_symmetric"
     check_factor_memory(model.K, choose_backend(kind), force)
-    if preload:
-        _import_in_background(preload)
     lu_shift, sigma = st.run("factor K - sigma M", factor_shifted, model.K, model.M, shift)
     modal = st.run(
         "modal solve",
@@ -229,23 +221,8 @@ def analyse(
         harmonic = st.run(
             "harmonic sweep", _harmonic, case, model, modal, load_unit, static_unit, progress
         )
-    refs = closed_form_references(case, modal)
+    refs = st.run("closed forms", closed_form_references, case, modal)
     return Analysis(case, model, modal, static, harmonic, refs, st.times, tuple(warnings))
-
-
-def _import_in_background(modules: Sequence[str]) -> threading.Thread:
-    """Import ``modules`` in a daemon thread (a later import of one of them in another
-    thread waits for it: Python's per-module import locks). An import error is left for
-    that later import to raise."""
-
-    def work() -> None:
-        for name in modules:
-            with contextlib.suppress(Exception):
-                importlib.import_module(name)
-
-    thread = threading.Thread(target=work, name="jerkfem-preload", daemon=True)
-    thread.start()
-    return thread
 
 
 def _probe_frequencies(probes, modal: ModalResult) -> list[float]:

@@ -41,14 +41,6 @@ def process_age() -> float:
         return 0.0
 
 
-def _modules_for_outputs(case) -> tuple[str, ...]:
-    """What only the output stage needs (scipy.optimize for the closed forms, meshio,
-    matplotlib for the figures): ``analyse`` imports them in a thread during the
-    factorization, which leaves the GIL and a core free."""
-    figures = ("fem.plot",) if case.output.plots and case.harmonic is not None else ()
-    return ("fem.analytic", "fem.io.outputs", *figures)
-
-
 def print_modes(an) -> None:
     m = an.modal
     print(f"{'mode':>4}  {'frequency (Hz)':>14}  {'eff. mass z':>11}  {'eff. mass y':>11}")
@@ -84,11 +76,10 @@ def run(args) -> int:
         stages["imports"] = time.perf_counter() - t1
         an = analyse(
             case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"),
-            preload=_modules_for_outputs(case),
             on_modal=None if renderings is None else renderings.submit,
         )  # fmt: skip
         t2 = time.perf_counter()
-        from fem.io.outputs import write_outputs  # preloaded: at most a wait for the thread
+        from fem.io.outputs import write_outputs
         from fem.io.staging import staged_directory
 
         stages["imports"] += time.perf_counter() - t2

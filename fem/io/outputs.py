@@ -258,6 +258,7 @@ def _write_harmonic(an: Analysis, d: Path, stages: _Clock) -> None:
     if an.case.output.plots:
         from fem import plot  # matplotlib: imported only by runs that draw
 
+        stages.lap("import matplotlib")
         band = an.case.sensor.band_hz
         plot.bode(d / "bode.png", h, an.modal.frequencies_hz, band)
         plot.levels(d / "levels.png", h)
