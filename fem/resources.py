@@ -5,10 +5,11 @@ Two checks, both conservative estimates rather than promises:
 * ``check_mesh_size`` before meshing: the cell count a generated mesh would have, so a
   typo such as a bare ``length: 35`` (35 m in SI) with ``size: 1 mm`` is refused in
   milliseconds instead of exhausting memory in the mesher.
-* ``check_factor_memory`` before the first factorization: the factor of K - sigma M of
-  a thin 3-D strip has about ``8 (1 + 0.3 log2(n / 3.1e4))`` times the entries of K's
-  upper triangle (measured on the L-35 meshes: 8.0 at 31k DOFs; DESIGN.md's 12-15 GB at
-  1.2M DOFs for the nested-dissection backends), SuperLU stores L and U and fills more.
+* ``check_factor_memory`` before the first factorization: PARDISO's peak memory for the
+  factor of K - sigma M of the L-35 meshes is ``9.5 (1 + 0.05 log2(n / 3.1e4))`` x 12 bytes
+  per entry of K's upper triangle (its own reports, iparm[14..16]: 9.7 at 31k DOFs and
+  10.5 at 165k with the variable-block storage; 13.2 at 165k and 14.0 at 1.26M DOFs
+  without it); SuperLU stores L and U and fills more.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from fem.errors import CaseError, ModelError
+from fem.mesh.structured import division_count
 
 MAX_CELLS = 20_000_000  # beyond this even the mesh arrays alone are several GB
 
@@ -36,28 +38,57 @@ def available_memory_bytes() -> int:
         return int(info["MemAvailable"].split()[0]) * 1024
 
 
-def estimate_cells(case) -> int:
-    """Cells of the generated strip (+ base) mesh the case asks for (0 for imported)."""
+def mesh_blocks(case) -> list[tuple[int, int, int]]:
+    """(nx, ny, nz) cell counts of the generated strip and base blocks, as
+    :func:`fem.mesh.structured.sensor_mesh` divides them; [] for imported meshes and
+    beams. Counts only: no arrays, so an absurd size costs nothing."""
     spec = case.mesh
     if getattr(spec, "file", None) or spec.element == "beam":
-        return 0
+        return []
     s, b = case.geometry.cantilever, case.geometry.base
-    sx, sy = spec.size_x or spec.size, spec.size_y or spec.size
-    nx = math.ceil(s.length / sx)
-    width = s.width if b is None else max(s.width, b.width)
-    ny = math.ceil(width / sy) + 1
+    L, W, t = s.length, s.width, s.thickness
+    hx, hy = spec.size_x or spec.size, spec.size_y or spec.size
     nz = spec.thickness_layers
-    cells = nx * ny * nz
-    if b is not None:
-        below = max(b.height - s.thickness, 0.0)
-        nzb = nz + math.ceil(below / (spec.base_size or spec.size))
-        cells += math.ceil(b.length / sx) * ny * nzb
-    return int(cells)
+    if b is None:
+        return [(division_count(0.0, L, hx), division_count(-W / 2, W / 2, hy, (0.0,)), nz)]
+    ny_strip = division_count(-W / 2, W / 2, hy, (0.0,))
+    ny_base = ny_strip
+    if b.width > W * (1 + 1e-9):
+        ny_base += 2 * division_count(W / 2, b.width / 2, hy)
+    below = b.height - t
+    nz_below = (
+        division_count(-b.height + t / 2, -t / 2, spec.base_size or spec.size)
+        if below > 1e-9 * b.height
+        else 0
+    )
+    return [
+        (division_count(0.0, L, hx), ny_strip, nz),
+        (division_count(-b.length, 0.0, hx), ny_base, nz + nz_below),
+    ]
 
 
-#: nodes per cell and stiffness nonzeros per DOF of thin-strip meshes (L-35 measurements)
-NODES_PER_CELL = {"hex8": 1.7, "hex8i": 1.7, "hex20": 6.0}
-NNZ_PER_DOF = {"hex8": 75.0, "hex8i": 75.0, "hex20": 135.0}
+def estimate_cells(case) -> int:
+    """Cells of the generated strip (+ base) mesh the case asks for (0 for imported)."""
+    return int(sum(a * b * c for a, b, c in mesh_blocks(case)))
+
+
+def estimate_nodes(case) -> int:
+    """Nodes of the generated mesh: corner nodes of each block, plus the edge midside nodes
+    for hex20 (the blocks' shared face counted twice: a slight overestimate)."""
+    quadratic = case.mesh.element == "hex20"
+    total = 0
+    for a, b, c in mesh_blocks(case):
+        total += (a + 1) * (b + 1) * (c + 1)
+        if quadratic:
+            total += a * (b + 1) * (c + 1) + (a + 1) * b * (c + 1) + (a + 1) * (b + 1) * c
+    return int(total)
+
+
+#: stiffness nonzeros per free DOF, an upper bound (L-35 hex20: 132 with one layer, 145 with two)
+NNZ_PER_DOF = {"hex8": 75.0, "hex8i": 75.0, "hex20": 150.0}
+#: bytes per stored entry of K held while factoring: K, K - sigma M, its upper triangle
+#: for PARDISO and M's sparse part (measured peak: ~36)
+MODEL_BYTES_PER_NNZ = 36.0
 
 
 def check_mesh_size(case, force: bool = False) -> None:
@@ -66,9 +97,9 @@ def check_mesh_size(case, force: bool = False) -> None:
     n = estimate_cells(case)
     if n and not force:
         el = case.mesh.element
-        dofs = 3 * NODES_PER_CELL.get(el, 6.0) * n
-        nnz = NNZ_PER_DOF.get(el, 135.0) * dofs
-        need = 40.0 * nnz + factor_bytes(dofs, nnz, "pardiso")
+        dofs = 3 * estimate_nodes(case)
+        nnz = NNZ_PER_DOF.get(el, 150.0) * dofs
+        need = MODEL_BYTES_PER_NNZ * nnz + factor_bytes(dofs, nnz, "pardiso")
         free = available_memory_bytes()
         if need > 0.85 * free and n <= MAX_CELLS:
             raise ModelError(
@@ -96,7 +127,7 @@ def estimate_factor_bytes(A: sp.spmatrix, backend: str, complex_values: bool = F
 def factor_bytes(n: float, nnz: float, backend: str, complex_values: bool = False) -> float:
     """Factor bytes of an n x n symmetric matrix with nnz stored entries (both triangles)."""
     upper = (nnz + n) / 2
-    fill = 8.0 * (1.0 + 0.3 * max(0.0, math.log2(max(n, 1) / 3.1e4)))
+    fill = 9.5 * (1.0 + 0.05 * max(0.0, math.log2(max(n, 1) / 3.1e4)))
     entries = upper * fill
     value_bytes = 16 if complex_values else 8
     if backend == "superlu":

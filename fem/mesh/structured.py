@@ -173,19 +173,10 @@ def grid_mesh(
     return Mesh(points=points, cells=cells, cell_type=cell_type)
 
 
-def edges(
-    lo: float,
-    hi: float,
-    target_size: float,
-    fixed: Sequence[float] = (),
-) -> np.ndarray:
-    """Vertex coordinates from ``lo`` to ``hi`` with element lengths close to a target.
-
-    The interval is split at the breakpoints ``fixed`` (which become vertices; values at
-    ``lo`` or ``hi`` are ignored) and each sub-interval of length ``l`` is divided
-    uniformly into ``ceil(l / target_size - 1e-9)`` (at least one) elements, so no
-    element is longer than the target (to 1e-9 relative).
-    """
+def _divisions(
+    lo: float, hi: float, target_size: float, fixed: Sequence[float] = ()
+) -> tuple[np.ndarray, np.ndarray]:
+    """Breakpoints of [lo, hi] and the element count of each sub-interval (see edges)."""
     lo, hi, target_size = float(lo), float(hi), float(target_size)
     if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
         raise MeshError(f"Mesh interval [{lo}, {hi}] must be finite with hi > lo.")
@@ -199,14 +190,36 @@ def edges(
     if f.size:
         f = f[np.concatenate([[True], np.diff(f) > tol])]
     breaks = np.concatenate([[lo], f, [hi]])
+    n = np.maximum(1, np.ceil(np.diff(breaks) / target_size - 1e-9)).astype(np.int64)
+    return breaks, n
+
+
+def division_count(lo: float, hi: float, target_size: float, fixed: Sequence[float] = ()) -> int:
+    """Number of elements :func:`edges` makes, without making them (for size guards)."""
+    return int(_divisions(lo, hi, target_size, fixed)[1].sum())
+
+
+def edges(
+    lo: float,
+    hi: float,
+    target_size: float,
+    fixed: Sequence[float] = (),
+) -> np.ndarray:
+    """Vertex coordinates from ``lo`` to ``hi`` with element lengths close to a target.
+
+    The interval is split at the breakpoints ``fixed`` (which become vertices; values at
+    ``lo`` or ``hi`` are ignored) and each sub-interval of length ``l`` is divided
+    uniformly into ``ceil(l / target_size - 1e-9)`` (at least one) elements, so no
+    element is longer than the target (to 1e-9 relative).
+    """
+    breaks, n = _divisions(lo, hi, target_size, fixed)
     lengths = np.diff(breaks)
-    n = np.maximum(1, np.ceil(lengths / target_size - 1e-9)).astype(np.int64)
     # vectorised piecewise linspace: vertex m of sub-interval s at breaks[s] + m*len/n
     seg = np.repeat(np.arange(n.size), n)
     m = np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n)
     out = np.empty(seg.size + 1)
     out[:-1] = breaks[seg] + m * (lengths[seg] / n[seg])
-    out[-1] = hi
+    out[-1] = float(hi)
     return out
 
 
