@@ -28,6 +28,7 @@ import csv
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -153,15 +154,15 @@ def _plot(
     colour: np.ndarray,
     colour_label: str,
     title: str,
-    png: str | os.PathLike,
+    png: str | os.PathLike | None,
     scale: float | None,
     camera: str | None,
     note: Callable[[float, float], str],
     canvas: _Canvas | None = None,
 ) -> float:
     """Draw ``grid`` deformed by ``scale * displacement`` coloured by ``colour``; write
-    ``png`` (atomically). ``note(scale, largest drawn displacement in m)`` is the line
-    about the scale in the upper right corner. Returns the scale used.
+    ``png`` (atomically; ``None``: none, a warm-up). ``note(scale, largest drawn displacement
+    in m)`` is the line about the scale in the upper right corner. Returns the scale used.
 
     ``canvas`` is reused and left open; without one a plotter is made for this picture
     and closed."""
@@ -220,10 +221,13 @@ def _plot(
         plotter.camera.zoom(1.15)
         plotter.suppress_rendering = False
         plotter.render()
-        png = Path(png)
-        tmp = png.with_name(f".{png.stem}.tmp.png")
-        plotter.screenshot(str(tmp))
-        tmp.replace(png)
+        if png is None:  # a warm-up: the picture stays in memory
+            plotter.screenshot(None, return_img=True)
+        else:
+            png = Path(png)
+            tmp = png.with_name(f".{png.stem}.tmp.png")
+            plotter.screenshot(str(tmp))
+            tmp.replace(png)
     finally:
         if own:
             canvas.close()
@@ -409,8 +413,10 @@ _FIX = (
     "on a machine without a display install Mesa's EGL (apt-get install -y libegl1 "
     "libegl-mesa0 libgl1-mesa-dri), see docs/meshes-and-rendering.md"
 )
-#: the environment variable naming the parent a serving renderer dies with
+#: environment of a serving renderer: the parent it dies with, and the parent's private
+#: directory, which it removes when the parent dies first
 _PARENT_ENV = "JERKFEM_RENDER_PARENT"
+_SCRATCH_ENV = "JERKFEM_RENDER_SCRATCH"
 
 
 class Renderer:
@@ -421,9 +427,10 @@ class Renderer:
     parent goes on, for instance meshing and solving; :meth:`submit` hands it the jobs (one
     JSON document on its stdin) and :meth:`results` waits for them. As with
     :func:`render_safely`, a child that crashes or hangs costs one warning line through
-    ``warn`` and no PNGs, never an error. :meth:`close` (also on leaving a ``with`` block,
-    so on any exception or Ctrl-C) kills a child still running; a parent killed outright
-    takes the child with it (end of its stdin, and ``PR_SET_PDEATHSIG`` on Linux).
+    ``warn`` and no PNGs, never an error. The child stays until :meth:`close` (also on
+    leaving a ``with`` block, so on any exception or Ctrl-C) kills it; a parent killed
+    outright takes the child with it (end of its stdin, ``PR_SET_PDEATHSIG`` on Linux,
+    else within 0.2 s), which then removes the parent's private directory (``scratch``).
     ``times`` holds the child's own ``startup_s`` and ``render_s`` once it has finished.
     """
 
@@ -456,6 +463,7 @@ class Renderer:
         self._stderr = tempfile.TemporaryFile(dir=self.scratch)
         env = headless_environment()
         env[_PARENT_ENV] = str(os.getpid())
+        env[_SCRATCH_ENV] = str(self.scratch)
         try:
             self._proc = subprocess.Popen(
                 _child_command(Path("-")), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
@@ -474,7 +482,7 @@ class Renderer:
         if self._proc is None:
             return
         message = {"jobs": self._jobs, "results": str(self._results_path())}
-        try:
+        try:  # even with no jobs: the end of stdin without a message means a dead parent
             with self._proc.stdin as pipe:  # closing it tells the child that is all
                 pipe.write(json.dumps(message).encode("utf-8"))
         except OSError:  # the child is gone already (a crash): reported by results()
@@ -489,16 +497,15 @@ class Renderer:
             return None
         if not self._jobs:
             return []
-        proc = self._proc
-        try:
-            proc.wait(timeout=max(self._deadline - time.monotonic(), 0.0))
-        except subprocess.TimeoutExpired:
-            self.close()
-            return self._fail(
-                f"rendering timed out after {self.timeout:g} s; no PNG renderings ({_FIX})."
-            )
-        out = self._results_path()
-        if proc.returncode != 0 or not out.is_file():
+        proc, out = self._proc, self._results_path()
+        while not out.is_file() and proc.poll() is None:  # the child stays once it is done
+            if time.monotonic() > self._deadline:
+                self.close()
+                return self._fail(
+                    f"rendering timed out after {self.timeout:g} s; no PNG renderings ({_FIX})."
+                )
+            time.sleep(0.01)
+        if not out.is_file():
             why = _exit_reason(proc.returncode)
             last = _last_line(self._read_stderr())
             return self._fail(
@@ -592,24 +599,58 @@ def _last_line(text: str) -> str:
     return (m.group(2) if m else line)[:200]
 
 
-def _die_with_parent() -> None:
-    """Exit when the parent that started this serving child is gone (Linux: at once, by
-    ``PR_SET_PDEATHSIG``; elsewhere at the end of stdin)."""
+def _follow_parent() -> int | None:
+    """Make this serving child end when the parent that started it is gone: on Linux at
+    once, by ``PR_SET_PDEATHSIG`` (SIGUSR1, which nothing else sends it: the child removes
+    the parent's private directory and exits); elsewhere at the end of stdin. The death
+    signal comes when the parent's *thread* that started the child ends, which is why a
+    :class:`Renderer` must be started by a thread that outlives it. Returns the parent's
+    pid."""
+    import signal
+
+    def parent_died(signum, frame):
+        signal.signal(signum, signal.SIG_IGN)  # once: the way out must not be cut short
+        _remove_scratch()
+        sys.exit(0)
+
     parent = os.environ.get(_PARENT_ENV)
+    pid = int(parent) if parent else None
+    signal.signal(signal.SIGUSR1, parent_died)
     try:
         import ctypes
-        import signal
 
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # 1: PR_SET_PDEATHSIG
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGUSR1)  # 1: PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
-    if parent and os.getppid() != int(parent):  # it died before prctl took effect
-        os._exit(0)
+    if _orphaned(pid):  # it died before prctl took effect
+        _remove_scratch()
+        sys.exit(0)
+    return pid
+
+
+def _remove_scratch() -> None:
+    """Remove the dead parent's private directory (nobody else will)."""
+    scratch = os.environ.get(_SCRATCH_ENV)
+    if scratch:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _orphaned(parent: int | None) -> bool:
+    return parent is not None and os.getppid() != parent
+
+
+def _outlive(parent: int | None) -> None:
+    """Wait until the parent kills this child (it has read the results and may still need
+    the files in its private directory) or dies (then remove that directory)."""
+    while parent is not None and not _orphaned(parent):
+        time.sleep(0.2)  # the death signal, where there is one, ends this at once
+    if parent is not None:
+        _remove_scratch()
 
 
 def _warm_up(canvas: _Canvas) -> None:
-    """Draw one tiny picture like the real ones: the OpenGL context is made and the
-    shaders are compiled while the parent still works on the model."""
+    """Draw one tiny picture like the real ones (into memory): the OpenGL context is made
+    and the shaders are compiled while the parent still works on the model."""
     import pyvista as pv
 
     x, y, z = np.meshgrid([0.0, 1.0, 2.0], [0.0, 1.0], [0.0, 0.1], indexing="ij")
@@ -618,11 +659,10 @@ def _warm_up(canvas: _Canvas) -> None:
     grid = pv.UnstructuredGrid({pv.CellType.HEXAHEDRON: np.array(hexes)}, points)
     u = np.zeros((grid.n_points, 3))
     u[:, 2] = grid.points[:, 0]
-    with tempfile.TemporaryDirectory(prefix="jerkfem-warm-") as tmp:
-        _plot(
-            grid, u, np.abs(u[:, 2]), "warm-up", "warm-up", Path(tmp) / "w.png", None, None,
-            lambda s, drawn: "", canvas,
-        )  # fmt: skip
+    _plot(
+        grid, u, np.abs(u[:, 2]), "warm-up", "warm-up", None, None, None, lambda s, d: "",
+        canvas,
+    )  # fmt: skip
 
 
 def _cpu() -> float:
@@ -634,7 +674,7 @@ def _cpu() -> float:
 def _serve() -> int:
     """``python -m fem.render -``: warm up, then render the jobs the parent sends."""
     t0 = time.perf_counter()
-    _die_with_parent()
+    parent = _follow_parent()
     canvas = None
     try:
         try:
@@ -644,17 +684,25 @@ def _serve() -> int:
             canvas = None
         startup = time.perf_counter() - t0
         text = sys.stdin.buffer.read()
-        if not text.strip():  # the parent needs no pictures after all
+        if not text.strip():  # the parent died (a live one always sends a message)
+            _remove_scratch()
             return 0
         spec = json.loads(text)
+        if not spec["jobs"]:  # the parent needs no pictures after all
+            return 0
         t1 = time.perf_counter()
         results = render_jobs(spec["jobs"], canvas)
         times = {"startup_s": startup, "render_s": time.perf_counter() - t1, "cpu_s": _cpu()}
-        reply = json.dumps({"results": results, "times": times})
-        Path(spec["results"]).write_text(reply, encoding="utf-8")
+        out = Path(spec["results"])
+        tmp = out.with_name(f".{out.name}.tmp")
+        tmp.write_text(json.dumps({"results": results, "times": times}), encoding="utf-8")
+        tmp.replace(out)  # the parent waits for this file, not for our exit:
+        _outlive(parent)  # it kills us when done, or we clean up after it
     except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent reports
         return 130
     finally:
+        if _orphaned(parent):
+            _remove_scratch()
         if canvas is not None:
             canvas.close()
     return 0
