@@ -16,9 +16,10 @@ than raising. So :func:`render_safely` renders in a child process, which sets
 failing X11 attempt and its warning), and turns any failure into ``False`` and one line
 of warning: a run never dies because of graphics. See docs/meshes-and-rendering.md.
 
-Command line (used by :func:`render_safely`)::
+Command line::
 
-    python -m fem.render JOBS.json      # JOBS.json: a list of job dicts, see render_jobs
+    python -m fem.render JOBS.json      # JOBS.json: {"jobs": [...], "results": PATH}
+    python -m fem.render -              # the serving child of Renderer (render_safely)
 """
 
 from __future__ import annotations
@@ -417,6 +418,14 @@ _FIX = (
 #: directory, which it removes when the parent dies first
 _PARENT_ENV = "JERKFEM_RENDER_PARENT"
 _SCRATCH_ENV = "JERKFEM_RENDER_SCRATCH"
+#: the file in that directory that hands a serving renderer its jobs
+_JOBS = "jobs.json"
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
 
 
 class Renderer:
@@ -424,13 +433,14 @@ class Renderer:
 
     :meth:`start` launches ``python -m fem.render -``: the child imports pyvista, opens its
     OpenGL context and draws one small warm-up picture (compiling the shaders) while the
-    parent goes on, for instance meshing and solving; :meth:`submit` hands it the jobs (one
-    JSON document on its stdin) and :meth:`results` waits for them. As with
+    parent goes on, for instance meshing and solving; :meth:`submit` hands it the jobs (a
+    ``jobs.json`` in the private directory ``scratch``, which the child polls for) and
+    :meth:`results` waits for its ``results.json``. As with
     :func:`render_safely`, a child that crashes or hangs costs one warning line through
     ``warn`` and no PNGs, never an error. The child stays until :meth:`close` (also on
     leaving a ``with`` block, so on any exception or Ctrl-C) kills it; a parent killed
-    outright takes the child with it (end of its stdin, ``PR_SET_PDEATHSIG`` on Linux,
-    else within 0.2 s), which then removes the parent's private directory (``scratch``).
+    outright takes the child with it (``PR_SET_PDEATHSIG`` on Linux, else within 0.2 s),
+    which then removes the parent's private directory.
     ``times`` holds the child's own ``startup_s`` and ``render_s`` once it has finished.
     """
 
@@ -466,8 +476,8 @@ class Renderer:
         env[_SCRATCH_ENV] = str(self.scratch)
         try:
             self._proc = subprocess.Popen(
-                _child_command(Path("-")), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                stderr=self._stderr, env=env,
+                _child_command(Path("-")), stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL, stderr=self._stderr, env=env,
             )  # fmt: skip
         except OSError as exc:
             self._fail(f"cannot start the renderer ({_line(exc)}); no PNG renderings.")
@@ -481,12 +491,10 @@ class Renderer:
         self._deadline = time.monotonic() + self.timeout
         if self._proc is None:
             return
+        # a file, not a pipe: writing to the pipe of a crashed child would raise SIGPIPE,
+        # which kills a host process that does not ignore it (gmsh resets it, say)
         message = {"jobs": self._jobs, "results": str(self._results_path())}
-        try:  # even with no jobs: the end of stdin without a message means a dead parent
-            with self._proc.stdin as pipe:  # closing it tells the child that is all
-                pipe.write(json.dumps(message).encode("utf-8"))
-        except OSError:  # the child is gone already (a crash): reported by results()
-            pass
+        _write_atomic(self.scratch / _JOBS, json.dumps(message))
 
     def results(self) -> list[dict[str, Any]] | None:
         """Wait for the submitted jobs; the per-job results, or ``None`` (with one warning
@@ -527,9 +535,6 @@ class Renderer:
             if proc.poll() is None:
                 proc.kill()
             proc.wait()
-            if proc.stdin is not None and not proc.stdin.closed:
-                with contextlib.suppress(OSError):
-                    proc.stdin.close()
         if self._stderr is not None:
             self._stderr.close()
             self._stderr = None
@@ -602,7 +607,7 @@ def _last_line(text: str) -> str:
 def _follow_parent() -> int | None:
     """Make this serving child end when the parent that started it is gone: on Linux at
     once, by ``PR_SET_PDEATHSIG`` (SIGUSR1, which nothing else sends it: the child removes
-    the parent's private directory and exits); elsewhere at the end of stdin. The death
+    the parent's private directory and exits); elsewhere by polling its parent. The death
     signal comes when the parent's *thread* that started the child ends, which is why a
     :class:`Renderer` must be started by a thread that outlives it. Returns the parent's
     pid."""
@@ -637,6 +642,17 @@ def _remove_scratch() -> None:
 
 def _orphaned(parent: int | None) -> bool:
     return parent is not None and os.getppid() != parent
+
+
+def _wait_for_jobs(parent: int | None) -> dict[str, Any] | None:
+    """The parent's jobs message, once it is written (see :meth:`Renderer.submit`);
+    ``None`` when the parent dies first."""
+    path = Path(os.environ.get(_SCRATCH_ENV, ".")) / _JOBS
+    while not path.is_file():
+        if _orphaned(parent) or parent is None:
+            return None
+        time.sleep(0.01)
+    return json.loads(path.read_text(encoding="utf-8"))
 
 
 def _outlive(parent: int | None) -> None:
@@ -683,21 +699,17 @@ def _serve() -> int:
         except Exception:  # then each job reports the error it meets
             canvas = None
         startup = time.perf_counter() - t0
-        text = sys.stdin.buffer.read()
-        if not text.strip():  # the parent died (a live one always sends a message)
+        spec = _wait_for_jobs(parent)
+        if spec is None:  # the parent died first
             _remove_scratch()
             return 0
-        spec = json.loads(text)
         if not spec["jobs"]:  # the parent needs no pictures after all
             return 0
         t1 = time.perf_counter()
         results = render_jobs(spec["jobs"], canvas)
         times = {"startup_s": startup, "render_s": time.perf_counter() - t1, "cpu_s": _cpu()}
-        out = Path(spec["results"])
-        tmp = out.with_name(f".{out.name}.tmp")
-        tmp.write_text(json.dumps({"results": results, "times": times}), encoding="utf-8")
-        tmp.replace(out)  # the parent waits for this file, not for our exit:
-        _outlive(parent)  # it kills us when done, or we clean up after it
+        _write_atomic(Path(spec["results"]), json.dumps({"results": results, "times": times}))
+        _outlive(parent)  # the parent waits for that file, then kills us; or we clean up
     except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent reports
         return 130
     finally:
