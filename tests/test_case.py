@@ -519,7 +519,9 @@ WRONG = st.one_of(
     st.lists(st.sampled_from([0, 1.5, "1 mm", "2 Hz", None, "mode_1"]), max_size=4),
     st.dictionaries(
         st.sampled_from(["ratio", "structural", "rayleigh", "x"]),
-        st.sampled_from([0.02, "1 Hz", None, {}]),
+        # a fresh empty mapping each time: one shared {} could be added into itself (a
+        # cycle the generator would then recurse into)
+        st.one_of(st.sampled_from([0.02, "1 Hz", None]), st.builds(dict)),
         max_size=2,
     ),
 )
