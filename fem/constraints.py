@@ -11,7 +11,9 @@ independent DOFs ``q`` to all of them:
   u_i = u_ref + theta x (x_i - x_ref), rows on the reference DOFs.
 
 Reduced matrices are ``T^T A T``; a point mass on the reference node then contributes
-``G^T M_ref G`` (distributing) exactly as DESIGN.md asks.
+``G^T M_ref G`` (distributing) exactly as DESIGN.md asks. That term is a dense block over
+all coupled DOFs, so :func:`fem.model.reduced_matrices` keeps it factored
+(:mod:`fem.solve.lowrank`) instead of adding it to the sparse M.
 """
 
 from __future__ import annotations
