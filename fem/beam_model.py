@@ -51,7 +51,7 @@ from fem.elements.beam import assemble_beam, rectangle_section
 from fem.errors import CaseError, ModelError
 from fem.mesh import Mesh
 from fem.mesh.structured import edges
-from fem.model import AXES, Model, PointMassModel
+from fem.model import AXES, Model, PointMassModel, reduced_matrices
 
 DOFS = 6
 STRIP_ORIENTATION = (0.0, 1.0, 0.0)
@@ -196,10 +196,8 @@ def build_beam_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Mo
         m_ref = np.concatenate([np.full(3, p.mass), inertia])
         part_masses["point_mass"] = p.mass
     reduction = _reduction(n_nodes, mesh.node_sets["fixed"], links, n_ref)
-    K_full = sp.block_diag([K, sp.csr_matrix((DOFS * n_ref, DOFS * n_ref))], format="csr")
+    Kr, Mr = reduced_matrices(reduction, K, M, m_ref)
     M_full = sp.block_diag([M, sp.diags(m_ref)], format="csr") if n_ref else M
-    Kr = reduction.reduce(K_full)
-    Mr = reduction.reduce(M_full)
 
     n_full = reduction.n_full
     rigid = np.zeros((n_full, 3))

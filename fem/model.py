@@ -131,10 +131,11 @@ def reduced_matrices(
     """T^T K_full T and T^T M_full T for mesh matrices K, M and reference-node masses
     ``m_ref`` (6 per reference node: m, m, m, Ixx, Iyy, Izz; no stiffness there).
 
-    The reference rows of T are the coupling maps: rigid coupling makes them unit rows
-    (the point mass is a diagonal term), distributing coupling spreads each over all
-    coupled DOFs, and its mass term ``U diag(m_ref) U^T`` (U = the reference rows of T,
-    transposed) is a dense block that is kept factored (:mod:`fem.solve.lowrank`)."""
+    The reference rows of T are the coupling maps, so the point mass adds
+    ``U diag(m_ref) U^T`` (U = the reference rows of T, transposed), a dense block over
+    the DOFs U touches. A rigid coupling (unit rows) or a beam's offset link touches at
+    most one node's 6 DOFs: that block is added. A distributing coupling touches every
+    coupled DOF, and its term is kept factored (:mod:`fem.solve.lowrank`)."""
     n_mesh = K.shape[0]
     T_mesh = reduction.T[:n_mesh]
     T_mesh_t = T_mesh.T.tocsr()
@@ -145,7 +146,7 @@ def reduced_matrices(
     U = reduction.T[n_mesh:].T.tocsc()
     keep = m_ref != 0.0
     U, d = U[:, keep], m_ref[keep]
-    if U.getnnz(axis=0).max(initial=0) <= 1:  # unit rows: a diagonal term, add it
+    if np.unique(U.indices).size <= 6:  # at most a 6 x 6 block: add it
         return Kr, (Ms + U @ sp.diags(d) @ U.T).tocsr()
     return Kr, SparsePlusLowRank(Ms, U, d)
 

@@ -37,7 +37,6 @@ def test_products_and_diagonal_equal_the_assembled_matrix() -> None:
     np.testing.assert_allclose(M @ x, dense @ x, rtol=1e-13, atol=1e-13)
     np.testing.assert_allclose(M.diagonal(), np.diag(dense), rtol=1e-14)
     np.testing.assert_allclose(M.toarray(), dense, rtol=1e-14, atol=1e-15)
-    assert M.low_rank_nnz == 60**2
 
 
 @pytest.mark.parametrize("kind", ["spd", "complex_symmetric"])
@@ -81,7 +80,7 @@ def test_distributing_mass_is_kept_factored_and_gives_the_assembled_answers(smal
     assert U.shape[1] == 3 and np.allclose(d, 1e-3)  # no rotary inertia: rank 3
     assembled = model.M.tocsr()
     stored = S.nnz + U.nnz
-    assert 0 < assembled.nnz - S.nnz <= model.M.low_rank_nnz
+    assert 0 < assembled.nnz - S.nnz <= np.unique(U.indices).size ** 2  # the coupled block
     assert stored < assembled.nnz
     a = solve_modal(model.K, model.M, 4, model.influence, model.total_mass)
     b = solve_modal(model.K, assembled, 4, model.influence, model.total_mass)

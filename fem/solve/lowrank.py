@@ -66,12 +66,6 @@ class SparsePlusLowRank(spla.LinearOperator):
     def toarray(self) -> np.ndarray:
         return self.tocsr().toarray()
 
-    @property
-    def low_rank_nnz(self) -> int:
-        """Entries the assembled term would add: what keeping it factored saves."""
-        rows = np.unique(self.U.indices)
-        return int(rows.size) ** 2
-
 
 def split(M) -> tuple[sp.csr_matrix, sp.csc_matrix | None, np.ndarray | None]:
     """(S, U, d) of ``M = S + U diag(d) U^T``; (M, None, None) for a plain sparse M."""
