@@ -2,6 +2,7 @@
 # elements, the same mesh as meshes/l35-hex20.msh). Sets mix the file's *NSET/*ELSET names
 # with geometric selectors.
 name: L-35-abaqus
+reference: paper-l35  # compare with the paper's numbers (fem/references/paper_l35.py)
 geometry:
   cantilever: {length: 35 mm, width: 20 mm, thickness: 0.5 mm}
   base: {length: 5 mm, width: 20 mm, height: 10 mm}

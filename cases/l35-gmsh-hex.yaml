@@ -2,6 +2,7 @@
 # (20-node serendipity hexahedra, node for node the mesh jerkfem generates for l35.yaml,
 # so the frequencies agree to round-off). Sets are the file's physical groups.
 name: L-35-gmsh-hex
+reference: paper-l35  # compare with the paper's numbers (fem/references/paper_l35.py)
 geometry:
   cantilever: {length: 35 mm, width: 20 mm, thickness: 0.5 mm}
   base: {length: 5 mm, width: 20 mm, height: 10 mm}

@@ -2,6 +2,7 @@
 # (10-node tetrahedra, 1 mm on the strip and 2.5 mm in the base, as CAD parts are usually
 # meshed). Sets are the file's physical groups.
 name: L-35-gmsh-tet
+reference: paper-l35  # compare with the paper's numbers (fem/references/paper_l35.py)
 geometry:
   cantilever: {length: 35 mm, width: 20 mm, thickness: 0.5 mm}
   base: {length: 5 mm, width: 20 mm, height: 10 mm}

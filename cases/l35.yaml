@@ -2,6 +2,7 @@
 # strip in a 5 x 20 x 10 mm base fixed at its bottom face, with the 5 g gyroscope as a
 # point mass 5 mm from the tip, coupled to the strip's top face within a 5 mm pinball.
 name: L-35
+reference: paper-l35  # compare with the paper's numbers (fem/references/paper_l35.py)
 geometry:
   cantilever: {length: 35 mm, width: 20 mm, thickness: 0.5 mm}
   base: {length: 5 mm, width: 20 mm, height: 10 mm}

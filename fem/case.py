@@ -266,6 +266,7 @@ class Case:
     sensor: SensorSpec
     calibration: CalibrationSpec
     output: OutputSpec
+    reference: str | None = None  # published results to compare with (fem.references)
     source: str = field(default="<dict>", compare=False)
     raw: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -324,6 +325,7 @@ def parse_case(raw: dict, source: str = "<dict>") -> Case:
         sensor=_parse_sensor(m.get("sensor")),
         calibration=_parse_calibration(m.get("calibration"), harmonic),
         output=_parse_output(m.get("output")),
+        reference=_parse_reference(m.get("reference")),
         source=source,
         raw=copy.deepcopy(raw),
     )
@@ -488,6 +490,7 @@ TOP_KEYS = (
     "sensor",
     "calibration",
     "output",
+    "reference",
 )
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,99}")
@@ -636,6 +639,17 @@ def _parse_name(value: Any) -> str:
             f"got {shown(value)}.",
         )
     return value
+
+
+def _parse_reference(value: Any) -> str | None:
+    """reference: the name of registered published results (bridge until the schema)."""
+    from fem.references import REFERENCES
+
+    if value is None or value in REFERENCES:
+        return value
+    raise CaseError(
+        "reference", f"expected one of {', '.join(REFERENCES)} (or no key), got {shown(value)}."
+    )
 
 
 def _parse_geometry(value: Any) -> Geometry:

@@ -12,6 +12,8 @@ import numpy as np
 import scipy.sparse as sp
 from tqdm import tqdm
 
+from fem import closed_forms
+from fem.closed_forms import ClosedForms
 from fem.errors import ModelError
 from fem.mesh.checks import mesh_warnings
 from fem.model import AXES, Model, build_model
@@ -82,7 +84,7 @@ class Analysis:
     modal: ModalResult
     static: StaticResult
     harmonic: HarmonicResult | None
-    references: dict
+    references: ClosedForms
     timings: dict[str, float] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
 
@@ -97,55 +99,6 @@ def damping_model(spec) -> DampingModel:
     if spec.fit_frequencies_hz is not None:
         return DampingModel.rayleigh_fit(spec.ratio, *spec.fit_frequencies_hz)
     return DampingModel("rayleigh", alpha=spec.alpha or 0.0, beta=spec.beta or 0.0)
-
-
-def closed_form_references(case, modal: ModalResult | None = None) -> dict:
-    """The paper's formulas and exact beam solutions for the case's strip and mass."""
-    from fem import analytic  # scipy.optimize: 0.15 s to import, needed only here
-
-    s = case.geometry.cantilever
-    mat = case.material
-    EI = mat.youngs_modulus * analytic.rectangle_second_moment(s.width, s.thickness)
-    mu = mat.density * s.width * s.thickness
-    pm = case.point_mass
-    m1 = pm.mass if pm else 0.0
-    a = float(np.clip(pm.position[0], 1e-9 * s.length, s.length)) if pm else s.length
-    ref: dict = {"EI_N_m2": EI, "strip_mass_kg": mu * s.length, "mass_position_mm": a * 1e3}
-    ref["f1_hz_eq26_as_printed"] = analytic.eq26_frequency_hz(
-        s.length, s.width, s.thickness, mat.youngs_modulus, mat.density, m1
-    )
-    if pm and a < s.length:
-        ref["f1_hz_eq26_as_tabulated"] = analytic.eq26_as_tabulated_hz(
-            s.length, s.width, s.thickness, mat.youngs_modulus, mat.density, m1,
-            mass_offset_from_tip=s.length - a,
-        )  # fmt: skip
-    ref["f1_hz_euler_bernoulli"] = analytic.cantilever_point_mass_frequency_hz(
-        s.length, EI, mu, m1, a
-    )
-    ref["f1_hz_euler_bernoulli_mass_at_tip"] = analytic.cantilever_point_mass_frequency_hz(
-        s.length, EI, mu, m1, s.length
-    )
-    ref["f1_hz_euler_bernoulli_plate_modulus"] = analytic.cantilever_point_mass_frequency_hz(
-        s.length, EI / (1 - mat.poisson_ratio**2), mu, m1, a
-    )
-    ref["f1_hz_rayleigh"] = analytic.rayleigh_point_mass_frequency_hz(s.length, EI, mu, m1, a)
-    g = G_ACCEL
-    ref["eq9_tip_rotation_deg_per_G"] = (
-        abs(analytic.eq9_tip_rotation(s.length, EI, m1, mu * s.length, g)) * DEG
-    )
-    ref["eq10_tip_deflection_mm_per_G"] = (
-        abs(analytic.eq10_tip_deflection(s.length, EI, m1, mu * s.length, g)) * 1e3
-    )
-    ref["beam_tip_deflection_mm_per_G"] = (
-        abs(analytic.static_deflection(s.length, s.length, EI, mu, m1, a, g)) * 1e3
-    )
-    ref["beam_rotation_at_mass_deg_per_G"] = (
-        abs(analytic.static_slope(a, s.length, EI, mu, m1, a, g)) * DEG
-    )
-    # Eq. 23 low-frequency S_j = static rotation per unit jerk: theta per G, in deg/s per G/s
-    ref["eq23_S_j_deg_s_per_G_s_mass_at_tip"] = ref["eq9_tip_rotation_deg_per_G"]
-    ref["eq23_S_j_deg_s_per_G_s_mass_at_position"] = ref["beam_rotation_at_mass_deg_per_G"]
-    return ref
 
 
 def analyse(
@@ -221,7 +174,7 @@ def analyse(
         harmonic = st.run(
             "harmonic sweep", _harmonic, case, model, modal, load_unit, static_unit, progress
         )
-    refs = st.run("closed forms", closed_form_references, case, modal)
+    refs = st.run("closed forms", closed_forms.evaluate, case)
     return Analysis(case, model, modal, static, harmonic, refs, st.times, tuple(warnings))
 
 

@@ -53,7 +53,7 @@ from typing import Any
 
 import numpy as np
 
-from fem import analytic
+from fem import analytic, closed_forms
 from fem.case import (  # apply_override is the --set mechanism; load_yaml reads YAML 1.2
     TOP_KEYS,  # floats and refuses duplicate keys
     Case,
@@ -64,6 +64,7 @@ from fem.case import (  # apply_override is the --set mechanism; load_yaml reads
     read_text,
 )
 from fem.errors import CaseError, JerkfemError
+from fem.references import paper_l35
 from fem.sensor import G_ACCEL, band_statistics
 from fem.solve.threads import single_threaded_blas
 from fem.units import shown
@@ -350,41 +351,17 @@ def _criterion(f1: float, band_top: float) -> tuple[float, bool]:
 
 
 def formula_columns(case: Case) -> dict[str, Any]:
-    """Closed forms (fem.analytic): Eq. 26, exact Euler-Bernoulli, Eq. 23 band S_j."""
-    s, mat, pm = case.geometry.cantilever, case.material, case.point_mass
-    EI = mat.youngs_modulus * analytic.rectangle_second_moment(s.width, s.thickness)
-    mu = mat.density * s.width * s.thickness
-    m1 = pm.mass if pm else 0.0
-    a = float(np.clip(pm.position[0], 1e-9 * s.length, s.length)) if pm else s.length
+    """Closed forms (fem.closed_forms): Eq. 26, exact Euler-Bernoulli, Eq. 23 band S_j."""
+    forms = closed_forms.evaluate(case)
     out: dict[str, Any] = {
-        "f1_hz_eq26": analytic.eq26_frequency_hz(
-            s.length, s.width, s.thickness, mat.youngs_modulus, mat.density, m1
-        ),
-        "f1_hz_eq26_as_tabulated": (
-            analytic.eq26_as_tabulated_hz(
-                s.length,
-                s.width,
-                s.thickness,
-                mat.youngs_modulus,
-                mat.density,
-                m1,
-                mass_offset_from_tip=s.length - a,
-            )
-            if pm and a < s.length
-            else None
-        ),  # fmt: skip
-        "f1_hz_euler_bernoulli": analytic.cantilever_point_mass_frequency_hz(
-            s.length, EI, mu, m1, a
-        ),
-        "f1_hz_euler_bernoulli_mass_at_tip": analytic.cantilever_point_mass_frequency_hz(
-            s.length, EI, mu, m1, s.length
-        ),
-        "f1_hz_euler_bernoulli_plate_modulus": analytic.cantilever_point_mass_frequency_hz(
-            s.length, EI / (1 - mat.poisson_ratio**2), mu, m1, a
-        ),
+        "f1_hz_eq26": forms.f1_hz_eq26_as_printed,
+        "f1_hz_eq26_as_tabulated": forms.f1_hz_eq26_as_tabulated,
+        "f1_hz_euler_bernoulli": forms.f1_hz_euler_bernoulli,
+        "f1_hz_euler_bernoulli_mass_at_tip": forms.f1_hz_euler_bernoulli_mass_at_tip,
+        "f1_hz_euler_bernoulli_plate_modulus": forms.f1_hz_euler_bernoulli_plate_modulus,
     }
-    fn = out["f1_hz_euler_bernoulli"]
-    theta = abs(analytic.static_slope(a, s.length, EI, mu, m1, a, 1.0))  # rad per m/s^2
+    fn = forms.f1_hz_euler_bernoulli
+    theta = forms.rotation_at_mass_rad_per_accel
     band = case.sensor.band_hz
     grid = np.geomspace(max(band[0], 1e-3), band[1], 400)
     sj = analytic.eq23_sj(grid, fn, _ratio_at(case, fn), theta) * G_ACCEL * DEG
@@ -424,15 +401,20 @@ def fe_columns(case: Case, method: str) -> dict[str, Any]:
 def paper_columns(case: Case) -> dict[str, Any]:
     """Paper Table 1 values when the design is one of its 18 (5 g, 5 mm from the tip)."""
     s, pm = case.geometry.cantilever, case.point_mass
-    if pm is None or abs(pm.mass - 5e-3) > 1e-9 or abs(s.length - pm.position[0] - 5e-3) > 1e-9:
+    offset = s.length - pm.position[0] if pm is not None else None
+    if (
+        pm is None
+        or abs(pm.mass - paper_l35.TABLE1_MASS_KG) > 1e-9
+        or abs(offset - paper_l35.TABLE1_MASS_OFFSET_FROM_TIP_M) > 1e-9
+    ):
         return {}
     dims = (s.length * 1e3, s.width * 1e3, s.thickness * 1e3)
-    for k, d in enumerate(analytic.TABLE1_DESIGNS_MM):
+    for k, d in enumerate(paper_l35.TABLE1_DESIGNS_MM):
         if all(abs(a - b) < 1e-6 for a, b in zip(dims, d, strict=True)):
             return {
                 "paper_model": k + 1,
-                "f1_hz_paper_eq26": analytic.TABLE1_EQ26_HZ[k],
-                "f1_hz_paper_fea": analytic.TABLE1_FEA_HZ[k],
+                "f1_hz_paper_eq26": paper_l35.TABLE1_EQ26_HZ[k],
+                "f1_hz_paper_fea": paper_l35.TABLE1_FEA_HZ[k],
             }
     return {}
 

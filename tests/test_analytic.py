@@ -9,9 +9,9 @@ from scipy.integrate import quad, solve_ivp
 from scipy.optimize import brentq
 
 from fem import analytic as an
-
-G = an.STANDARD_GRAVITY
-DEG = 180.0 / np.pi
+from fem.constants import RAD_TO_DEG as DEG
+from fem.constants import STANDARD_GRAVITY as G
+from fem.references import paper_l35 as paper
 
 # L-35 (paper Sec. 2.4): 35 x 20 x 0.5 mm, E = 195 GPa, rho = 7969 kg/m^3, 5 g at x = 30 mm.
 L35 = 35e-3
@@ -28,7 +28,7 @@ MB35 = MU35 * L35
 
 
 def _table1_arrays() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    dims = np.array(an.TABLE1_DESIGNS_MM) * 1e-3
+    dims = np.array(paper.TABLE1_DESIGNS_MM) * 1e-3
     return dims[:, 0], dims[:, 1], dims[:, 2]
 
 
@@ -232,7 +232,7 @@ def test_eq9_eq10_equal_general_static_solution_at_tip() -> None:
     )
     assert an.eq12_tip_flexibility(L35, EI35, M_GYRO, MB35) == pytest.approx(-y10 / G, rel=1e-12)
     # L-35 numbers (docs/paper-formulas.md): per G, mass at the tip.
-    assert np.degrees(theta9) == pytest.approx(-0.05023, abs=5e-6)
+    assert theta9 * DEG == pytest.approx(-0.05023, abs=5e-6)
     assert y10 * 1e3 == pytest.approx(-0.020858, abs=5e-7)
 
 
@@ -240,7 +240,7 @@ def test_l35_static_mass_at_30mm() -> None:
     u_tip = an.static_deflection(L35, L35, EI35, MU35, M_GYRO, A_GYRO, G)
     th_a = an.static_slope(A_GYRO, L35, EI35, MU35, M_GYRO, A_GYRO, G)
     assert u_tip * 1e3 == pytest.approx(-0.017187, abs=5e-7)
-    assert np.degrees(th_a) == pytest.approx(-0.038973, abs=5e-6)
+    assert th_a * DEG == pytest.approx(-0.038973, abs=5e-6)
 
 
 # ------------------------------------------------------------------------------ dynamics
@@ -358,7 +358,7 @@ def test_timoshenko_l35_is_essentially_euler_bernoulli() -> None:
 
 def test_eq26_as_printed_does_not_reproduce_table1() -> None:
     length, width, thick = _table1_arrays()
-    tab = np.array(an.TABLE1_EQ26_HZ)
+    tab = np.array(paper.TABLE1_EQ26_HZ)
     rel = an.eq26_frequency_hz(length, width, thick, E_SS, RHO_SS, M_GYRO) / tab - 1.0
     assert rel.mean() == pytest.approx(-0.0731, abs=5e-4)
     assert np.abs(rel).max() == pytest.approx(0.0866, abs=5e-4)
@@ -369,7 +369,7 @@ def test_eq26_as_printed_does_not_reproduce_table1() -> None:
 
 def test_eq26_as_tabulated_reproduces_all_18_rows() -> None:
     length, width, thick = _table1_arrays()
-    tab = np.array(an.TABLE1_EQ26_HZ)
+    tab = np.array(paper.TABLE1_EQ26_HZ)
     f = an.eq26_as_tabulated_hz(length, width, thick, E_SS, RHO_SS, M_GYRO)
     np.testing.assert_allclose(f, tab, rtol=5e-5)  # printed to 2 decimals
     # ... and only with the mass 5 mm from the tip: 4 or 6 mm miss by > 1.4 %.
@@ -380,7 +380,7 @@ def test_eq26_as_tabulated_reproduces_all_18_rows() -> None:
 
 def test_other_eq26_variants_do_not_reproduce_table1() -> None:
     length, width, thick = _table1_arrays()
-    tab = np.array(an.TABLE1_EQ26_HZ)
+    tab = np.array(paper.TABLE1_EQ26_HZ)
     inertia = width * thick**3 / 12
     mb = RHO_SS * width * thick * length
     variants = {}
@@ -406,7 +406,7 @@ def test_table1_fea_vs_exact_euler_bernoulli() -> None:
     """The FEA column is within -2.5/+1.3 % of exact EB with the mass at L - 5 mm (the
     thick strips lower: shear/3-D effects), whereas the Eq. (26) column scatters -10/+5 %."""
     length, width, thick = _table1_arrays()
-    fea = np.array(an.TABLE1_FEA_HZ)
+    fea = np.array(paper.TABLE1_FEA_HZ)
     exact = np.array(
         [
             an.cantilever_point_mass_frequency_hz(
@@ -419,7 +419,7 @@ def test_table1_fea_vs_exact_euler_bernoulli() -> None:
     assert exact[9] == pytest.approx(137.24, abs=0.01)
     assert rel[9] == pytest.approx(0.0125, abs=5e-4)
     assert -0.026 < rel.min() and rel.max() < 0.0135
-    rel26 = np.array(an.TABLE1_EQ26_HZ) / exact - 1
+    rel26 = np.array(paper.TABLE1_EQ26_HZ) / exact - 1
     assert rel26.min() < -0.10 and rel26.max() > 0.05
 
 
@@ -427,26 +427,26 @@ def test_table3_omega_at_1_and_40_hz_is_eq21_with_tip_mass() -> None:
     """Table 3's Omega columns at 1 and 40 Hz are Eq. (21) with m1 at the tip (Eq. 9),
     fn = 138.95 Hz, zeta = 0.02, to every printed digit; the 139 Hz column is not."""
     theta = abs(an.eq9_tip_rotation(L35, EI35, M_GYRO, MB35, 1.0))
-    levels = np.array(an.TABLE3_LEVELS_G)
+    levels = np.array(paper.TABLE3_LEVELS_G)
     for freq in (1.0, 40.0):
         omega = an.eq21_sa(freq, 138.95, 0.02, theta) * G * DEG * levels
-        np.testing.assert_array_equal(np.round(omega, 2), an.TABLE3_OMEGA_DEG_S[freq])
+        np.testing.assert_array_equal(np.round(omega, 2), paper.TABLE3_OMEGA_DEG_S[freq])
     # With the mass at x = 30 mm the same formula gives 22 % less.
     th30 = abs(an.static_slope(A_GYRO, L35, EI35, MU35, M_GYRO, A_GYRO, 1.0))
     assert an.eq21_sa(1.0, 138.95, 0.02, th30) * G * DEG == pytest.approx(0.2449, abs=1e-4)
     # 139 Hz: the table implies a peak magnification of 23.39, not 1/(2 zeta) = 25.
-    mag = an.TABLE3_OMEGA_DEG_S[139.0][4] / (theta * G * DEG * 2 * np.pi * 139.0)
+    mag = paper.TABLE3_OMEGA_DEG_S[139.0][4] / (theta * G * DEG * 2 * np.pi * 139.0)
     assert mag == pytest.approx(23.39, abs=0.01)
 
 
 def test_table3_u_tip_is_static_with_mass_at_30mm() -> None:
     """U_tip at 1 Hz fits 0.0168 mm/G: mass at 30 mm (EB 0.0172), not at the tip (0.0209)."""
-    levels = np.array(an.TABLE3_LEVELS_G)
-    u1 = np.array(an.TABLE3_U_TIP_MM[1.0])
+    levels = np.array(paper.TABLE3_LEVELS_G)
+    u1 = np.array(paper.TABLE3_U_TIP_MM[1.0])
     per_g = 0.0168
     np.testing.assert_array_equal(np.round(per_g * levels, 3), u1)
     mag40 = an.eq15_magnification(40.0 / 138.95, 0.02)
-    np.testing.assert_array_equal(np.round(per_g * mag40 * levels, 3), an.TABLE3_U_TIP_MM[40.0])
+    np.testing.assert_array_equal(np.round(per_g * mag40 * levels, 3), paper.TABLE3_U_TIP_MM[40.0])
     eb30 = abs(an.static_deflection(L35, L35, EI35, MU35, M_GYRO, A_GYRO, G)) * 1e3
     tip = abs(an.eq10_tip_deflection(L35, EI35, M_GYRO, MB35, G)) * 1e3
     assert abs(eb30 / per_g - 1) < 0.025

@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from fem import analytic
 from fem.case import load_case
 from fem.cli import main
 from fem.errors import CaseError
+from fem.references import paper_l35
 from fem.study import (
     columns_of,
     design_overrides,
@@ -61,7 +61,7 @@ def test_table1_expands_to_the_papers_18_designs_in_order():
     study = load_study(CASES / "table1.yaml")
     assert study.methods == ("beam", "hex20", "formulas")
     assert len(study.designs) == 18
-    for d, dims in zip(study.designs, analytic.TABLE1_DESIGNS_MM, strict=True):
+    for d, dims in zip(study.designs, paper_l35.TABLE1_DESIGNS_MM, strict=True):
         case = load_case(study.base_path, design_overrides(study, d))
         s, pm = case.geometry.cantilever, case.point_mass
         got = (s.length * 1e3, s.width * 1e3, s.thickness * 1e3)
@@ -158,7 +158,7 @@ def test_run_design_with_a_bad_value_returns_an_error_row():
 
 def test_table1_formulas_reproduce_the_papers_eq26_column():
     study = load_study(CASES / "table1.yaml")
-    for d, eq26 in zip(study.designs, analytic.TABLE1_EQ26_HZ, strict=True):
+    for d, eq26 in zip(study.designs, paper_l35.TABLE1_EQ26_HZ, strict=True):
         row = run_design(study.base_raw, design_overrides(study, d), ["formulas"])
         assert row["f1_hz_eq26_as_tabulated"] == pytest.approx(eq26, rel=1e-4)
         assert row["f1_hz_paper_eq26"] == eq26

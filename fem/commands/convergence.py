@@ -95,10 +95,11 @@ def closed_form(case) -> dict[str, list[tuple[str, float]]]:
 
     A bare clamped strip (no base, no point mass) gets the exact Euler-Bernoulli and
     Timoshenko answers; a sensor gets the paper's formulas and the exact beam solutions
-    of :func:`fem.pipeline.closed_form_references`.
+    of :func:`fem.closed_forms.evaluate`; a case with ``reference: paper-l35`` also the
+    paper's FEA and Table 3 values.
     """
-    from fem import analytic
-    from fem.pipeline import closed_form_references
+    from fem import analytic, closed_forms
+    from fem.references import reference_of
     from fem.sensor import G_ACCEL
 
     s = case.geometry.cantilever
@@ -126,7 +127,7 @@ def closed_form(case) -> dict[str, list[tuple[str, float]]]:
             ],
             "rotation_deg_per_g": [("beam qL^3/6EI", math.degrees(rot))],
         }  # fmt: skip
-    r = closed_form_references(case)
+    r = closed_forms.evaluate(case).as_summary()
     out: dict[str, list[tuple[str, float]]] = {
         "f1_hz": [
             ("exact EB, mass at its position", r["f1_hz_euler_bernoulli"]),
@@ -145,9 +146,11 @@ def closed_form(case) -> dict[str, list[tuple[str, float]]]:
     }
     if "f1_hz_eq26_as_tabulated" in r:
         out["f1_hz"].append(("paper Eq. 26 as tabulated", r["f1_hz_eq26_as_tabulated"]))
-    if case.name.upper().startswith("L-35"):
-        out["f1_hz"].append(("paper Table 1 FEA (ANSYS)", 138.95))
-        out["tip_mm_per_g"].append(("paper Table 3, 1 Hz, 1 G (0.017 printed)", 0.017))
+    paper = reference_of(case)
+    if paper is not None:
+        tip = paper.VALUES.tip_deflection_mm_1g_1hz
+        out["f1_hz"].append(("paper Table 1 FEA (ANSYS)", paper.VALUES.f1_hz_fea))
+        out["tip_mm_per_g"].append((f"paper Table 3, 1 Hz, 1 G ({tip:g} printed)", tip))
     return out
 
 

@@ -6,8 +6,9 @@ only to anchors in the page. The tables are the Markdown report's (the ``*_rows`
 builders of :mod:`fem.io.report`), so both reports always show the same numbers.
 
 Sections: model summary, modes (table with thumbnails, then the renderings), closed-form
-comparison, static 1 G, harmonic response (Bode plots), probe amplitudes in the paper's
-Table 3 layout, calibration curve and fit, and the comparison with the paper.
+comparison, static 1 G, harmonic response (Bode plots), probe amplitudes, calibration
+curve and fit, and, for a case with ``reference: paper-l35``, the comparison with the
+paper. Everything is read from the typed ``Analysis``.
 """
 
 from __future__ import annotations
@@ -16,24 +17,29 @@ import base64
 import html
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from types import ModuleType
 
 from fem import __version__
 from fem.io import report
+from fem.references import reference_of
 from fem.render import thumbnail_png
 
-__all__ = ["html_report", "SECTIONS"]
+__all__ = ["html_report", "PAPER_SECTION", "SECTIONS"]
 
-#: (anchor, heading) of the sections, in page order (those without data are left out)
+#: (anchor, heading) of the sections of a run with a harmonic section, in page order
+#: (without one, the harmonic, probe and calibration sections are left out)
 SECTIONS = (
     ("model", "Model summary"),
     ("modes", "Modes"),
     ("closed-form", "Closed-form comparison"),
     ("static", "Static 1 G"),
     ("harmonic", "Harmonic response: Bode plots"),
-    ("table3", "Probe amplitudes (paper Table 3 layout)"),
+    ("table3", "Probe amplitudes"),
     ("calibration", "Calibration curve and fit"),
-    ("paper", "Comparison with the paper"),
 )
+
+#: the last section, only for a case that asks for the comparison with the paper
+PAPER_SECTION = ("paper", "Comparison with the paper")
 
 _CSS = """
 body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; color: #222;
@@ -101,9 +107,10 @@ def _figure(png: Path, caption: str, anchor: str | None = None) -> str:
     )
 
 
-def _probe_value(data: dict, frequency_hz: float, key: str) -> float | None:
+def _probe_value(analysis, frequency_hz: float, key: str) -> float | None:
     """A 1 G probe result at the probe nearest ``frequency_hz`` (within 2 %)."""
-    probes = [p for p in data.get("harmonic", {}).get("probes", []) if p["acceleration_g"] == 1]
+    harmonic = analysis.harmonic
+    probes = [] if harmonic is None else [p for p in harmonic.probes if p["acceleration_g"] == 1]
     if not probes:
         return None
     best = min(probes, key=lambda p: abs(p["frequency_hz"] - frequency_hz))
@@ -112,63 +119,69 @@ def _probe_value(data: dict, frequency_hz: float, key: str) -> float | None:
     return float(best[key])
 
 
-def _paper_rows(an, data: dict) -> report.Rows:
+def _paper_rows(analysis, paper: ModuleType) -> report.Rows:
     """This run against the paper's reported numbers (FE, experiment, formulas)."""
-    paper = data["paper"]
-    f1 = float(an.modal.frequencies_hz[0])
+    values = paper.VALUES
+    pct = report.pct
+    f1 = float(analysis.modal.frequencies_hz[0])
     rows: list[list] = [
-        ["f1, paper FEA (ANSYS) (Hz)", f1, paper["f1_hz_fea"], report._pct(f1, paper["f1_hz_fea"])],
-        ["f1, paper Eq. 26 (Hz)", f1, paper["f1_hz_eq26"], report._pct(f1, paper["f1_hz_eq26"])],
-        ["f1, paper experiment (Hz)", f1, paper["f1_hz_experiment"],
-         report._pct(f1, paper["f1_hz_experiment"])],
+        ["f1, paper FEA (ANSYS) (Hz)", f1, values.f1_hz_fea, pct(f1, values.f1_hz_fea)],
+        ["f1, paper Eq. 26 (Hz)", f1, values.f1_hz_eq26, pct(f1, values.f1_hz_eq26)],
+        ["f1, paper experiment (Hz)", f1, values.f1_hz_experiment,
+         pct(f1, values.f1_hz_experiment)],
     ]  # fmt: skip
     for label, freq, key, ref in (
-        ("tip deflection at 1 G, 1 Hz (mm)", 1.0, "tip_deflection_mm", "tip_deflection_mm_1g_1hz"),
+        ("tip deflection at 1 G, 1 Hz (mm)", 1.0, "tip_deflection_mm",
+         values.tip_deflection_mm_1g_1hz),
         ("angular velocity at 1 G, 1 Hz (deg/s)", 1.0, "angular_velocity_deg_s",
-         "angular_velocity_deg_s_1g_1hz"),
+         values.angular_velocity_deg_s_1g_1hz),
         ("angular velocity at 1 G, 40 Hz (deg/s)", 40.0, "angular_velocity_deg_s",
-         "angular_velocity_deg_s_1g_40hz"),
+         values.angular_velocity_deg_s_1g_40hz),
         ("angular velocity at 1 G, mode 1 (deg/s)", f1, "angular_velocity_deg_s",
-         "angular_velocity_deg_s_1g_139hz"),
+         values.angular_velocity_deg_s_1g_139hz),
     ):  # fmt: skip
-        v = _probe_value(data, freq, key)
+        v = _probe_value(analysis, freq, key)
         if v is not None:
-            rows.append([label, v, paper[ref], report._pct(v, paper[ref])])
-    if "sensitivity" in data:
-        sens, cal = data["sensitivity"], data["calibration"]
+            rows.append([label, v, ref, pct(v, ref)])
+    harmonic = analysis.harmonic
+    if harmonic is not None:
+        band, cal = harmonic.band, harmonic.calibration
         for label, v, ref in (
-            ("S_j band mean ((deg/s)/(G/s))", sens["S_j_band_mean_deg_s_per_G_s"],
-             "S_j_deg_s_per_G_s"),
-            ("S_j band mean (mV/(G/s))", sens["S_j_band_mean_mV_per_G_s"], "S_j_mV_per_G_s"),
-            ("max measurable jerk (G/s)", cal["max_jerk_G_s"], "max_jerk_G_s"),
-            ("calibration R^2", cal["r_squared"], "calibration_r_squared"),
+            ("S_j band mean ((deg/s)/(G/s))", band.mean, values.S_j_deg_s_per_G_s),
+            ("S_j band mean (mV/(G/s))", band.mean * report.gyro_mV_per_deg_s(analysis),
+             values.S_j_mV_per_G_s),
+            ("max measurable jerk (G/s)", cal.max_jerk_G_s, values.max_jerk_G_s),
+            ("calibration R^2", cal.r_squared, values.calibration_r_squared),
         ):  # fmt: skip
-            rows.append([label, v, paper[ref], report._pct(v, paper[ref])])
+            rows.append([label, v, ref, pct(v, ref)])
     return ["quantity", "this run", "paper", "run vs paper"], rows
 
 
-def _model_section(an, data: dict) -> list[str]:
-    case, m = an.case, data["model"]
+def _model_section(analysis) -> list[str]:
+    case, model = analysis.case, analysis.model
     rows: list[list] = [
-        ["element", f"{m['element']} ({m['cell_type']})"],
-        ["elements", m["n_elements"]],
-        ["nodes", m["n_nodes"]],
-        ["free DOFs", m["n_dofs"]],
-        ["total mass (g)", m["total_mass_kg"] * 1e3],
+        ["element", f"{model.element} ({model.mesh.cell_type})"],
+        ["elements", model.mesh.n_cells],
+        ["nodes", model.mesh.n_nodes],
+        ["free DOFs", model.n_dofs],
+        ["total mass (g)", model.total_mass * 1e3],
     ]
-    rows += [[f"mass of {k} (g)", v * 1e3] for k, v in m["part_masses_kg"].items()]
+    rows += [[f"mass of {k} (g)", v * 1e3] for k, v in model.part_masses.items()]
     mesh_file = getattr(case.mesh, "file", None)
     rows.insert(0, ["mesh", f"file {mesh_file}" if mesh_file else "generated strip + base"])
-    pm = m.get("point_mass")
-    if pm:
-        rows.append(["point mass coupling", f"{pm['coupling']}, {pm['coupled_nodes']} nodes"])
-    if "harmonic" in data:
-        rows.append(["harmonic sweep", report.harmonic_sentence(an)])
+    point_mass = model.point_mass
+    if point_mass is not None:
+        rows.append(
+            ["point mass coupling",
+             f"{point_mass.coupling}, {int(point_mass.coupled_nodes.size)} nodes"]
+        )  # fmt: skip
+    if analysis.harmonic is not None:
+        rows.append(["harmonic sweep", report.harmonic_sentence(analysis)])
     out = [
-        f"<p>{html.escape(report.model_sentence(data))}</p>",
+        f"<p>{html.escape(report.model_sentence(analysis))}</p>",
         _table(["quantity", "value"], rows),
     ]
-    for w in getattr(an, "warnings", ()) or ():
+    for w in analysis.warnings:
         out.append(f'<p class="warn">warning: {html.escape(str(w))}</p>')
     return out
 
@@ -200,22 +213,30 @@ def _modes_section(an, directory: Path, thumbnails: Mapping[str, Path]) -> list[
 
 def html_report(
     analysis,
-    summary_data: dict,
     directory: str | Path,
     thumbnails: Mapping[str, Path] | None = None,
+    case_sha256: str = "",
 ) -> str:
     """The HTML report of a run; figures are read from ``directory`` and embedded.
     ``thumbnails`` maps PNG names (``mode_1.png``) to their thumbnails, where made
     already (:func:`fem.render.thumbnail_png`, THUMBNAIL_WIDTH wide); the others are
-    made here."""
-    an, data, d = analysis, summary_data, Path(directory)
+    made here. ``case_sha256`` (the case's hash, as in summary.json) is shown in the
+    header."""
+    an, d = analysis, Path(directory)
     case = an.case
+    paper = reference_of(case)
     title = f"jerkfem report: {case.name}"
-    present = {"model", "modes", "closed-form", "static", "paper"}
+    sections = dict(SECTIONS)
+    present = {"model", "modes", "closed-form", "static"}
     if an.harmonic is not None:
         present |= {"harmonic", "table3", "calibration"}
-    nav = " ".join(f'<a href="#{a}">{html.escape(h)}</a>' for a, h in SECTIONS if a in present)
-    sha = data.get("case", {}).get("sha256", "")
+    if paper is not None:
+        sections[PAPER_SECTION[0]] = PAPER_SECTION[1]
+        present.add(PAPER_SECTION[0])
+    nav = " ".join(
+        f'<a href="#{a}">{html.escape(h)}</a>' for a, h in sections.items() if a in present
+    )
+    sha = case_sha256
     body: list[str] = [
         f"<h1>{html.escape(title)}</h1>",
         f'<p class="meta">jerkfem {html.escape(__version__)}; case '
@@ -225,61 +246,73 @@ def html_report(
     ]
 
     def section(anchor: str, parts: list[str]) -> None:
-        heading = dict(SECTIONS)[anchor]
-        body.append(f'<h2 id="{anchor}">{html.escape(heading)}</h2>')
+        body.append(f'<h2 id="{anchor}">{html.escape(sections[anchor])}</h2>')
         body.extend(parts)
 
-    section("model", _model_section(an, data))
+    section("model", _model_section(an))
     section("modes", _modes_section(an, d, thumbnails or {}))
+    formulas = (
+        "the paper's Eq. 26 and exact Euler–Bernoulli solutions with the point mass"
+        if paper is not None
+        else "exact Euler–Bernoulli solutions with the point mass where the case puts it, "
+        "and Rayleigh's estimate"
+    )
     section(
         "closed-form",
         [
-            "<p>The first natural frequency against the beam formulas (the paper's Eq. 26 "
-            "and exact Euler–Bernoulli solutions with the point mass).</p>",
+            f"<p>The first natural frequency against the beam formulas ({formulas}).</p>",
             _table(*report.frequency_rows(an)),
         ],
     )
-    section("static", [_table(*report.static_rows(an, data))])
+    section("static", [_table(*report.static_rows(an))])
     h = an.harmonic
     if h is not None:
+        figure_of = " (paper Figure 12)" if paper is not None else ""
+        levels_of = " (paper Fig. 11)" if paper is not None else ""
         section(
             "harmonic",
             [
                 f"<p>{html.escape(report.harmonic_sentence(an))}</p>",
-                _figure(d / "bode.png", "Bode diagrams of S_a and S_j (paper Figure 12)"),
+                _figure(d / "bode.png", f"Bode diagrams of S_a and S_j{figure_of}"),
                 _figure(
                     d / "levels.png",
-                    "Tip deflection and angular velocity for each acceleration level (Fig. 11)",
+                    f"Tip deflection and angular velocity for each acceleration level{levels_of}",
                 ),
             ],
         )
-        section("table3", [_table(*report.probe_rows(an))])
-        cal = data["calibration"]
+        layout = ["<p>In the layout of the paper's Table 3.</p>"] if paper is not None else []
+        section("table3", [*layout, _table(*report.probe_rows(an))])
+        cal = h.calibration
         fit = [
-            ["slope (mV/(G/s))", cal["slope_mV_per_G_s"]],
-            ["intercept (mV)", cal["intercept_mV"]],
-            ["slope through the origin (mV/(G/s))", cal["slope_through_origin_mV_per_G_s"]],
-            ["R^2", cal["r_squared"]],
-            ["linearity (% of full scale)", cal["linearity_pct"]],
-            ["max measurable jerk (G/s)", cal["max_jerk_G_s"]],
-            ["calibration points", cal["n_points"]],
+            ["slope (mV/(G/s))", cal.slope_mV_per_G_s],
+            ["intercept (mV)", cal.intercept_mV],
+            ["slope through the origin (mV/(G/s))", cal.slope_through_origin_mV_per_G_s],
+            ["R^2", cal.r_squared],
+            ["linearity (% of full scale)", cal.linearity_pct],
+            ["max measurable jerk (G/s)", cal.max_jerk_G_s],
+            ["calibration points", cal.n_points],
         ]
-        section(
-            "calibration",
-            [
-                _figure(
-                    d / "calibration.png", "Output voltage against jerk with the fit (Fig. 14)"
-                ),
-                _table(["fit", "value"], fit),
-            ],
-        )
-    paper_parts = [_table(*_paper_rows(an, data))]
-    if h is not None:
-        paper_parts += [
-            _table(*report.sensitivity_rows(data)),
-            f"<p>{html.escape(report.sj_note(an))}</p>",
+        calibration_of = " (paper Fig. 14)" if paper is not None else ""
+        calibration_parts = [
+            _figure(
+                d / "calibration.png", f"Output voltage against jerk with the fit{calibration_of}"
+            ),
+            _table(["fit", "value"], fit),
         ]
-    section("paper", paper_parts)
+        if paper is None:  # with the paper, the sensitivity table stands beside its numbers
+            calibration_parts.append(_table(*report.sensitivity_rows(an)))
+        section("calibration", calibration_parts)
+    if paper is not None:
+        paper_parts = [
+            f"<p>Against the paper {html.escape(paper.CITATION)}.</p>",
+            _table(*_paper_rows(an, paper)),
+        ]
+        if h is not None:
+            paper_parts += [
+                _table(*report.sensitivity_rows(an)),
+                f"<p>{html.escape(report.sj_note(an, paper))}</p>",
+            ]
+        section("paper", paper_parts)
     return (
         "<!DOCTYPE html>\n"
         '<html lang="en">\n<head>\n<meta charset="utf-8">\n'

@@ -14,28 +14,17 @@ from pathlib import Path
 import numpy as np
 
 from fem import __version__
+from fem.constants import RAD_TO_DEG
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
 from fem.io.renders import ModeRenderings, copy_modes_vtu, mode_fields
 from fem.io.report import markdown_report
 from fem.io.staging import write_text_atomic
 from fem.pipeline import Analysis
+from fem.references import reference_of
 from fem.sensor import G_ACCEL
 
-DEG = 180.0 / np.pi
-PAPER = {
-    "f1_hz_fea": 138.95,
-    "f1_hz_eq26": 140.23,
-    "f1_hz_experiment": 111.0,
-    "S_j_deg_s_per_G_s": 0.0516,
-    "S_j_mV_per_G_s": 0.258,
-    "max_jerk_G_s": 4844.0,
-    "tip_deflection_mm_1g_1hz": 0.017,
-    "angular_velocity_deg_s_1g_1hz": 0.32,
-    "angular_velocity_deg_s_1g_40hz": 13.76,
-    "angular_velocity_deg_s_1g_139hz": 1026.11,
-    "calibration_r_squared": 0.99,
-}
+DEG = RAD_TO_DEG  # the name _write_harmonic uses
 
 
 def summary(an: Analysis, case_sha256: str) -> dict:
@@ -66,12 +55,14 @@ def summary(an: Analysis, case_sha256: str) -> dict:
         "static_1g": {
             "tip_deflection_mm": an.static.tip_deflection * 1e3,
             "gyro_rotation_rad": an.static.gyro_rotation,
-            "gyro_rotation_deg": an.static.gyro_rotation * DEG,
+            "gyro_rotation_deg": an.static.gyro_rotation * RAD_TO_DEG,
         },
-        "references": an.references,
-        "paper": PAPER,
+        "references": an.references.as_summary(),
         "warnings": list(an.warnings),
     }
+    paper = reference_of(case)
+    if paper is not None:  # only a case that asks for the paper's numbers gets them
+        out["paper"] = paper.VALUES.as_dict()
     if m.point_mass is not None:
         out["model"]["point_mass"] = {
             "mass_kg": m.point_mass.mass,
@@ -108,7 +99,7 @@ def summary(an: Analysis, case_sha256: str) -> dict:
             "S_j_band_min_deg_s_per_G_s": b.minimum,
             "S_j_band_max_deg_s_per_G_s": b.maximum,
             "S_j_band_variation_pct": b.variation_pct,
-            "S_j_static_deg_s_per_G_s": an.static.gyro_rotation * DEG,
+            "S_j_static_deg_s_per_G_s": an.static.gyro_rotation * RAD_TO_DEG,
         }
         c = h.calibration
         out["calibration"] = {
@@ -166,13 +157,13 @@ def write_outputs(
         stages.lap("write modes")
         if an.harmonic is not None:
             _write_harmonic(an, d, stages)
-        write_text_atomic(d / "report.md", markdown_report(an, data))
+        write_text_atomic(d / "report.md", markdown_report(an))
         stages.lap("write report.md")
         if renderings is not None:
             renderings.collect(d)
             stages.lap("render wait")
         thumbnails = renderings.thumbnails if renderings is not None else {}
-        write_text_atomic(d / "report.html", html_report(an, data, d, thumbnails))
+        write_text_atomic(d / "report.html", html_report(an, d, thumbnails, case_sha256))
         stages.lap("write report.html")
     finally:
         if own is not None:

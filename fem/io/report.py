@@ -1,14 +1,22 @@
-"""A short human-readable Markdown report of a run, with the closed-form and paper
-comparisons next to the FE numbers.
+"""The human-readable reports of a run, read from the typed ``Analysis``: report.md here,
+the terminal summary ``jerkfem run`` prints (:func:`terminal_summary`), and the tables of
+report.html (:mod:`fem.io.html_report`).
 
 The tables are built by the ``*_rows`` functions as (header, rows) so that the Markdown
-report here and the HTML report (:mod:`fem.io.html_report`) show the same numbers."""
+and the HTML report show the same numbers. Every case gets the comparison with the
+closed forms that hold for its own design (exact Euler-Bernoulli with its point mass
+where it puts it, Rayleigh, beam statics); the paper's formulas and numbers appear only
+for a case that asks for them (``reference: paper-l35``, :mod:`fem.references`).
+"""
 
 from __future__ import annotations
 
+from types import ModuleType
+
 import numpy as np
 
-from fem.sensor import G_ACCEL
+from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
+from fem.references import reference_of
 
 
 def fmt(v) -> str:
@@ -24,174 +32,227 @@ def _table(header: list[str], rows: list[list]) -> str:
     return "\n".join(lines)
 
 
-def _pct(a: float, b: float) -> str:
-    return f"{(a / b - 1) * 100:+.2f}%"
+def pct(value: float, reference: float) -> str:
+    """``value`` against ``reference`` as a signed percentage."""
+    return f"{(value / reference - 1) * 100:+.2f}%"
 
 
 Rows = tuple[list[str], list[list]]
 """A table as (header, rows); cells are numbers (formatted by the writer) or strings."""
 
 
-def model_sentence(data: dict) -> str:
+def model_sentence(analysis) -> str:
     """One sentence: element, cell counts, DOFs and masses."""
-    m = data["model"]
+    model = analysis.model
+    parts = ", ".join(f"{k} {v * 1e3:.4f} g" for k, v in model.part_masses.items())
     return (
-        f"Model: {m['element']} ({m['cell_type']}), {m['n_elements']} elements, "
-        f"{m['n_nodes']} nodes, {m['n_dofs']} free DOFs; total mass "
-        f"{m['total_mass_kg'] * 1e3:.4f} g "
-        f"({', '.join(f'{k} {v * 1e3:.4f} g' for k, v in m['part_masses_kg'].items())})."
+        f"Model: {model.element} ({model.mesh.cell_type}), {model.mesh.n_cells} elements, "
+        f"{model.mesh.n_nodes} nodes, {model.n_dofs} free DOFs; total mass "
+        f"{model.total_mass * 1e3:.4f} g ({parts})."
     )
 
 
-def mode_rows(an) -> Rows:
+def mode_rows(analysis) -> Rows:
     """Mode table: frequency and effective mass fractions."""
-    modal = an.modal
+    modal = analysis.modal
     return (
         ["mode", "frequency (Hz)", "eff. mass fraction x", "y", "z"],
         [[i + 1, f, *modal.effective_mass_fraction[i]] for i, f in enumerate(modal.frequencies_hz)],
     )
 
 
-def frequency_rows(an) -> Rows:
-    """The first frequency against the paper and the closed forms."""
-    ref = an.references
-    f1 = float(an.modal.frequencies_hz[0])
-    rows = [
-        ["FE (this run)", f1, ""],
-        ["paper FEA (ANSYS, Table 1)", 138.95, _pct(f1, 138.95)],
-        ["paper Eq. 26 as printed", ref["f1_hz_eq26_as_printed"],
-         _pct(f1, ref["f1_hz_eq26_as_printed"])],
-    ]  # fmt: skip
-    if "f1_hz_eq26_as_tabulated" in ref:
-        tab = ref["f1_hz_eq26_as_tabulated"]
-        rows.append(["Eq. 26 with k1 at the mass (reproduces Table 1)", tab, _pct(f1, tab)])
+def frequency_rows(analysis) -> Rows:
+    """The first frequency against the closed forms (and the paper, when referenced)."""
+    forms = analysis.references
+    paper = reference_of(analysis.case)
+    f1 = float(analysis.modal.frequencies_hz[0])
+    rows: list[list] = [["FE (this run)", f1, ""]]
+    if paper is not None:
+        fea = paper.VALUES.f1_hz_fea
+        rows += [
+            ["paper FEA (ANSYS, Table 1)", fea, pct(f1, fea)],
+            ["paper Eq. 26 as printed", forms.f1_hz_eq26_as_printed,
+             pct(f1, forms.f1_hz_eq26_as_printed)],
+        ]  # fmt: skip
+        if forms.f1_hz_eq26_as_tabulated is not None:
+            tab = forms.f1_hz_eq26_as_tabulated
+            rows.append(
+                ["paper Eq. 26 with k1 at the mass (reproduces Table 1)", tab, pct(f1, tab)]
+            )
     rows += [
-        ["Euler–Bernoulli exact, mass where the case puts it", ref["f1_hz_euler_bernoulli"],
-         _pct(f1, ref["f1_hz_euler_bernoulli"])],
-        ["same with plate modulus E/(1-nu^2)", ref["f1_hz_euler_bernoulli_plate_modulus"],
-         _pct(f1, ref["f1_hz_euler_bernoulli_plate_modulus"])],
-        ["Euler–Bernoulli exact, mass at the tip", ref["f1_hz_euler_bernoulli_mass_at_tip"],
-         _pct(f1, ref["f1_hz_euler_bernoulli_mass_at_tip"])],
-        ["Rayleigh (static shape)", ref["f1_hz_rayleigh"], _pct(f1, ref["f1_hz_rayleigh"])],
+        ["Euler–Bernoulli exact, mass where the case puts it", forms.f1_hz_euler_bernoulli,
+         pct(f1, forms.f1_hz_euler_bernoulli)],
+        ["same with plate modulus E/(1-nu^2)", forms.f1_hz_euler_bernoulli_plate_modulus,
+         pct(f1, forms.f1_hz_euler_bernoulli_plate_modulus)],
     ]  # fmt: skip
+    if paper is not None:
+        tip = forms.f1_hz_euler_bernoulli_mass_at_tip
+        rows.append(["Euler–Bernoulli exact, mass at the tip (the paper's model)", tip,
+                     pct(f1, tip)])  # fmt: skip
+    rows.append(["Rayleigh (static shape)", forms.f1_hz_rayleigh, pct(f1, forms.f1_hz_rayleigh)])
     return ["source", "f1 (Hz)", "FE vs source"], rows
 
 
-def static_rows(an, data: dict) -> Rows:
-    """Static 1 G tip deflection and gyroscope rotation against beam theory and the paper."""
-    ref = an.references
-    s = data["static_1g"]
-    return (
-        ["quantity", "FE", "beam, mass at position", "paper Eq. 9/10 (mass at tip)"],
-        [
-            [
-                "tip deflection (mm)",
-                s["tip_deflection_mm"],
-                ref["beam_tip_deflection_mm_per_G"],
-                ref["eq10_tip_deflection_mm_per_G"],
-            ],
-            [
-                "gyroscope rotation (deg)",
-                s["gyro_rotation_deg"],
-                ref["beam_rotation_at_mass_deg_per_G"],
-                ref["eq9_tip_rotation_deg_per_G"],
-            ],
-        ],
-    )
+def static_rows(analysis) -> Rows:
+    """Static 1 G tip deflection and gyroscope rotation against beam theory (and the
+    paper's Eqs. 9-10 with the mass at the tip, when referenced)."""
+    forms, static = analysis.references, analysis.static
+    with_paper = reference_of(analysis.case) is not None
+    header = ["quantity", "FE", "beam theory, mass where the case puts it"]
+    rows: list[list] = [
+        ["tip deflection (mm)", static.tip_deflection * 1e3, forms.beam_tip_deflection_mm_per_G],
+        ["gyroscope rotation (deg)", static.gyro_rotation * RAD_TO_DEG,
+         forms.beam_rotation_at_mass_deg_per_G],
+    ]  # fmt: skip
+    if with_paper:
+        header.append("paper Eq. 9/10 (mass at the tip)")
+        rows[0].append(forms.eq10_tip_deflection_mm_per_G)
+        rows[1].append(forms.eq9_tip_rotation_deg_per_G)
+    return header, rows
 
 
-def harmonic_sentence(an) -> str:
+def harmonic_sentence(analysis) -> str:
     """Method, damping and frequency grid of the sweep."""
-    h = an.harmonic
+    harmonic = analysis.harmonic
     return (
-        f"{h.method} method, {h.damping_note}; {h.freq_hz.size} frequencies in "
-        f"{h.freq_hz[0]:g}–{h.freq_hz[-1]:g} Hz."
+        f"{harmonic.method} method, {harmonic.damping_note}; {harmonic.freq_hz.size} "
+        f"frequencies in {harmonic.freq_hz[0]:g}–{harmonic.freq_hz[-1]:g} Hz."
     )
 
 
-def probe_rows(an) -> Rows:
+def probe_rows(analysis) -> Rows:
     """Probe amplitudes in the paper's Table 3 layout: a row per level, two columns a probe."""
-    h = an.harmonic
-    labels = list(dict.fromkeys(r["probe"] for r in h.probes))
+    harmonic = analysis.harmonic
+    labels = list(dict.fromkeys(r["probe"] for r in harmonic.probes))
     header = ["accel (G)"]
-    for lab in labels:
-        fr = next(r["frequency_hz"] for r in h.probes if r["probe"] == lab)
-        header += [f"U_tip (mm) @ {fr:.5g} Hz", f"Omega (deg/s) @ {fr:.5g} Hz"]
+    for label in labels:
+        freq = next(r["frequency_hz"] for r in harmonic.probes if r["probe"] == label)
+        header += [f"U_tip (mm) @ {freq:.5g} Hz", f"Omega (deg/s) @ {freq:.5g} Hz"]
     table_rows = []
-    for i, a in enumerate(h.levels):
-        row = [a / G_ACCEL]
-        for lab in labels:
-            r = [x for x in h.probes if x["probe"] == lab][i]
-            row += [r["tip_deflection_mm"], r["angular_velocity_deg_s"]]
+    for i, accel in enumerate(harmonic.levels):
+        row = [accel / STANDARD_GRAVITY]
+        for label in labels:
+            probe = [x for x in harmonic.probes if x["probe"] == label][i]
+            row += [probe["tip_deflection_mm"], probe["angular_velocity_deg_s"]]
         table_rows.append(row)
     return header, table_rows
 
 
-def sensitivity_rows(data: dict) -> Rows:
-    """Band sensitivity and calibration fit against the paper."""
-    sens, cal = data["sensitivity"], data["calibration"]
-    return (
-        ["quantity", "FE", "paper"],
-        [
-            ["S_j band mean ((deg/s)/(G/s))", sens["S_j_band_mean_deg_s_per_G_s"], 0.0516],
-            ["S_j band mean (mV/(G/s))", sens["S_j_band_mean_mV_per_G_s"], 0.258],
-            ["S_j variation over band (%)", sens["S_j_band_variation_pct"], "±2 (claimed)"],
-            ["calibration slope (mV/(G/s))", cal["slope_mV_per_G_s"], 0.258],
-            ["calibration R^2", cal["r_squared"], 0.99],
-            ["linearity (% of full scale)", cal["linearity_pct"], "±1"],
-            ["max measurable jerk (G/s)", cal["max_jerk_G_s"], 4844],
-        ],
-    )
+def gyro_mV_per_deg_s(analysis) -> float:
+    """The gyroscope's output per angular rate, mV/(deg/s) (the case gives V/(rad/s))."""
+    return analysis.case.sensor.gyro_sensitivity / RAD_TO_DEG * 1e3
 
 
-def sj_note(an) -> str:
+def sensitivity_rows(analysis) -> Rows:
+    """Band sensitivity and calibration fit (against the paper, when referenced)."""
+    harmonic = analysis.harmonic
+    band, cal = harmonic.band, harmonic.calibration
+    rows: list[list] = [
+        ["S_j band mean ((deg/s)/(G/s))", band.mean],
+        ["S_j band mean (mV/(G/s))", band.mean * gyro_mV_per_deg_s(analysis)],
+        ["S_j variation over band (%)", band.variation_pct],
+        ["calibration slope (mV/(G/s))", cal.slope_mV_per_G_s],
+        ["calibration R^2", cal.r_squared],
+        ["linearity (% of full scale)", cal.linearity_pct],
+        ["max measurable jerk (G/s)", cal.max_jerk_G_s],
+    ]
+    paper = reference_of(analysis.case)
+    if paper is None:
+        return ["quantity", "FE"], rows
+    values = paper.VALUES
+    claims = [
+        values.S_j_deg_s_per_G_s,
+        values.S_j_mV_per_G_s,
+        f"{paper.S_J_VARIATION_CLAIM} (claimed)",
+        values.S_j_mV_per_G_s,
+        values.calibration_r_squared,
+        paper.LINEARITY_CLAIM,
+        values.max_jerk_G_s,
+    ]
+    return ["quantity", "FE", "paper"], [[*r, c] for r, c in zip(rows, claims, strict=True)]
+
+
+def sj_note(analysis, paper: ModuleType) -> str:
     """Why the paper's S_j differs from this run's (the mass position in Eq. 23)."""
-    ref = an.references
+    forms = analysis.references
     return (
-        "The paper's S_j = 0.0516 (deg/s)/(G/s) is Eq. 23 with the 5 g mass at the tip "
-        f"({ref['eq23_S_j_deg_s_per_G_s_mass_at_tip']:.4f}); with the mass where this case "
-        f"puts it, beam theory gives {ref['eq23_S_j_deg_s_per_G_s_mass_at_position']:.4f}. "
-        "See README, 'Comparison with the paper'."
+        f"The paper's S_j = {paper.VALUES.S_j_deg_s_per_G_s:g} (deg/s)/(G/s) is its Eq. 23 "
+        "with the gyroscope mass at the tip "
+        f"({forms.eq23_S_j_deg_s_per_G_s_mass_at_tip:.4f} for this strip and mass); with "
+        "the mass where this case puts it, beam theory gives "
+        f"{forms.eq23_S_j_deg_s_per_G_s_mass_at_position:.4f}."
     )
 
 
-def markdown_report(an, data: dict) -> str:
-    case = an.case
+def markdown_report(analysis) -> str:
+    """report.md: model, modes, closed forms, statics, harmonic response, sensitivity."""
+    case = analysis.case
+    paper = reference_of(case)
+    frequency_heading = "First frequency against closed forms" + (
+        " and the paper" if paper is not None else ""
+    )
     out = [f"# jerkfem report: {case.name}", ""]
+    if paper is not None:
+        out += [f"Compared with the paper {paper.CITATION}.", ""]
     out += [
-        model_sentence(data),
+        model_sentence(analysis),
         "",
         "## Modes",
         "",
-        _table(*mode_rows(an)),
+        _table(*mode_rows(analysis)),
         "",
-        "## First frequency against closed forms and the paper",
+        f"## {frequency_heading}",
         "",
-    ]
-    out += [_table(*frequency_rows(an)), ""]
-    out += [
+        _table(*frequency_rows(analysis)),
+        "",
         "## Static 1 G",
         "",
-        _table(*static_rows(an, data)),
+        _table(*static_rows(analysis)),
         "",
     ]
-    h = an.harmonic
-    if h is not None:
+    if analysis.harmonic is not None:
+        layout = " (paper Table 3 layout)" if paper is not None else ""
         out += [
             "## Harmonic response",
             "",
-            harmonic_sentence(an),
+            harmonic_sentence(analysis),
             "",
-            "Probe amplitudes (paper Table 3 layout):",
+            f"Probe amplitudes{layout}:",
             "",
-        ]
-        out += [_table(*probe_rows(an)), ""]
-        out += [
+            _table(*probe_rows(analysis)),
+            "",
             "## Sensitivity and calibration",
             "",
-            _table(*sensitivity_rows(data)),
-            "",
-            sj_note(an),
+            _table(*sensitivity_rows(analysis)),
             "",
         ]
+        if paper is not None:
+            out += [sj_note(analysis, paper), ""]
     return "\n".join(out) + "\n"
+
+
+def terminal_summary(analysis) -> str:
+    """The lines ``jerkfem run`` prints when it is done: the modes, the static 1 G
+    response and, with a harmonic section, the band sensitivity and calibration."""
+    modal = analysis.modal
+    lines = [f"{'mode':>4}  {'frequency (Hz)':>14}  {'eff. mass z':>11}  {'eff. mass y':>11}"]
+    for i, f in enumerate(modal.frequencies_hz):
+        fz, fy = modal.effective_mass_fraction[i, 2], modal.effective_mass_fraction[i, 1]
+        lines.append(f"{i + 1:>4}  {f:>14.3f}  {fz:>11.4f}  {fy:>11.4f}")
+    static = analysis.static
+    lines.append(
+        f"static 1 G: tip deflection {static.tip_deflection * 1e3:.5f} mm, gyroscope rotation "
+        f"{static.gyro_rotation * RAD_TO_DEG:.5f} deg"
+    )
+    harmonic = analysis.harmonic
+    if harmonic is not None:
+        band, cal = harmonic.band, harmonic.calibration
+        lines.append(
+            f"S_j in {band.band_hz[0]:g}-{band.band_hz[1]:g} Hz: "
+            f"{band.mean:.5f} (deg/s)/(G/s) = "
+            f"{band.mean * gyro_mV_per_deg_s(analysis):.4f} mV/(G/s), variation "
+            f"{band.variation_pct:.2f}%; calibration slope "
+            f"{cal.slope_mV_per_G_s:.4f} mV/(G/s), R^2 {cal.r_squared:.4f}, "
+            f"max jerk {cal.max_jerk_G_s:.0f} G/s"
+        )
+    return "\n".join(lines)
