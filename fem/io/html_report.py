@@ -225,6 +225,7 @@ def html_report(
     an, d = analysis, Path(directory)
     case = an.case
     paper = reference_of(case)
+    results = report.paper_results(an)
     title = f"jerkfem report: {case.name}"
     sections = dict(SECTIONS)
     present = {"model", "modes", "closed-form", "static"}
@@ -299,15 +300,14 @@ def html_report(
             ),
             _table(["fit", "value"], fit),
         ]
-        if paper is None:  # with the paper, the sensitivity table stands beside its numbers
+        if results is None:  # with the paper's results, it stands beside them
             calibration_parts.append(_table(*report.sensitivity_rows(an)))
         section("calibration", calibration_parts)
     if paper is not None:
-        paper_parts = [
-            f"<p>Against the paper {html.escape(paper.CITATION)}.</p>",
-            _table(*_paper_rows(an, paper)),
-        ]
-        if h is not None:
+        paper_parts = [f"<p>{html.escape(report.reference_sentence(an, paper))}</p>"]
+        if results is not None:
+            paper_parts.append(_table(*_paper_rows(an, results)))
+        if results is not None and h is not None:
             paper_parts += [
                 _table(*report.sensitivity_rows(an)),
                 f"<p>{html.escape(report.sj_note(an, paper))}</p>",

@@ -19,6 +19,15 @@ from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
 from fem.references import reference_of
 
 
+def paper_results(analysis) -> ModuleType | None:
+    """The case's reference when its published *results* apply: the case asks for it and
+    is the published design. (Its formulas apply to any design: :func:`reference_of`.)"""
+    paper = reference_of(analysis.case)
+    if paper is None or paper.design_differences(analysis.case):
+        return None
+    return paper
+
+
 def fmt(v) -> str:
     """A table cell as text: floats to 5 significant digits."""
     if isinstance(v, (float, np.floating)):
@@ -67,13 +76,12 @@ def frequency_rows(analysis) -> Rows:
     paper = reference_of(analysis.case)
     f1 = float(analysis.modal.frequencies_hz[0])
     rows: list[list] = [["FE (this run)", f1, ""]]
-    if paper is not None:
+    if paper_results(analysis) is not None:
         fea = paper.VALUES.f1_hz_fea
-        rows += [
-            ["paper FEA (ANSYS, Table 1)", fea, pct(f1, fea)],
-            ["paper Eq. 26 as printed", forms.f1_hz_eq26_as_printed,
-             pct(f1, forms.f1_hz_eq26_as_printed)],
-        ]  # fmt: skip
+        rows.append(["paper FEA (ANSYS, Table 1)", fea, pct(f1, fea)])
+    if paper is not None:
+        rows.append(["paper Eq. 26 as printed", forms.f1_hz_eq26_as_printed,
+                     pct(f1, forms.f1_hz_eq26_as_printed)])  # fmt: skip
         if forms.f1_hz_eq26_as_tabulated is not None:
             tab = forms.f1_hz_eq26_as_tabulated
             rows.append(
@@ -144,7 +152,7 @@ def gyro_mV_per_deg_s(analysis) -> float:
 
 
 def sensitivity_rows(analysis) -> Rows:
-    """Band sensitivity and calibration fit (against the paper, when referenced)."""
+    """Band sensitivity and calibration fit (against the paper's, for its design)."""
     harmonic = analysis.harmonic
     band, cal = harmonic.band, harmonic.calibration
     rows: list[list] = [
@@ -156,7 +164,7 @@ def sensitivity_rows(analysis) -> Rows:
         ["linearity (% of full scale)", cal.linearity_pct],
         ["max measurable jerk (G/s)", cal.max_jerk_G_s],
     ]
-    paper = reference_of(analysis.case)
+    paper = paper_results(analysis)
     if paper is None:
         return ["quantity", "FE"], rows
     values = paper.VALUES
@@ -184,6 +192,20 @@ def sj_note(analysis, paper: ModuleType) -> str:
     )
 
 
+def reference_sentence(analysis, paper: ModuleType) -> str:
+    """Which paper the report compares with, and whether the case is that paper's design."""
+    text = f"Compared with the paper {paper.CITATION}."
+    differences = paper.design_differences(analysis.case)
+    if differences:
+        text += (
+            " This case is not the paper's design: it differs in "
+            + "; ".join(differences)
+            + ". Its formulas are evaluated for this design; its results (FEA, Table 3, "
+            "sensitivity) belong to its own design and are not compared."
+        )
+    return text
+
+
 def markdown_report(analysis) -> str:
     """report.md: model, modes, closed forms, statics, harmonic response, sensitivity."""
     case = analysis.case
@@ -193,7 +215,7 @@ def markdown_report(analysis) -> str:
     )
     out = [f"# jerkfem report: {case.name}", ""]
     if paper is not None:
-        out += [f"Compared with the paper {paper.CITATION}.", ""]
+        out += [reference_sentence(analysis, paper), ""]
     out += [
         model_sentence(analysis),
         "",
@@ -226,7 +248,7 @@ def markdown_report(analysis) -> str:
             _table(*sensitivity_rows(analysis)),
             "",
         ]
-        if paper is not None:
+        if paper_results(analysis) is not None:
             out += [sj_note(analysis, paper), ""]
     return "\n".join(out) + "\n"
 

@@ -1,7 +1,10 @@
 """Published results a case can be compared with, by name (a case's ``reference:`` key).
 
 Only a case that names a reference gets its numbers in summary.json and the reports;
-the closed forms of :mod:`fem.closed_forms` are evaluated for every case.
+the closed forms of :mod:`fem.closed_forms` are evaluated for every case. A reference is
+a module with ``NAME`` (the case key's value), ``CITATION`` (how reports cite it),
+``VALUES`` (the published results, with ``as_dict()`` for summary.json's ``paper`` key)
+and ``design_differences(case)`` (where the case is not the published design).
 """
 
 from __future__ import annotations

@@ -126,3 +126,46 @@ S_J_VARIATION_CLAIM = "±2"
 
 LINEARITY_CLAIM = "±1"
 """The paper's calibration linearity (% of full scale), as it states it."""
+
+
+# (dotted case key, the paper's value in SI, unit shown, factor SI -> shown unit)
+_DESIGN: tuple[tuple[str, float, str, float], ...] = (
+    ("geometry.cantilever.length", 35e-3, "mm", 1e3),
+    ("geometry.cantilever.width", 20e-3, "mm", 1e3),
+    ("geometry.cantilever.thickness", 0.5e-3, "mm", 1e3),
+    ("material.youngs_modulus", 195e9, "GPa", 1e-9),
+    ("material.density", 7969.0, "kg/m^3", 1.0),
+    ("point_mass.mass", TABLE1_MASS_KG, "g", 1e3),
+    ("point_mass.position[0]", 35e-3 - TABLE1_MASS_OFFSET_FROM_TIP_M, "mm", 1e3),
+)
+"""The L-35 design the paper's numbers belong to (its Sec. 2.4)."""
+
+
+def _case_value(case: object, key: str) -> float | None:
+    strip = case.geometry.cantilever
+    point_mass = case.point_mass
+    values = {
+        "geometry.cantilever.length": strip.length,
+        "geometry.cantilever.width": strip.width,
+        "geometry.cantilever.thickness": strip.thickness,
+        "material.youngs_modulus": case.material.youngs_modulus,
+        "material.density": case.material.density,
+        "point_mass.mass": None if point_mass is None else point_mass.mass,
+        "point_mass.position[0]": None if point_mass is None else point_mass.position[0],
+    }
+    return values[key]
+
+
+def design_differences(case: object) -> list[str]:
+    """Where the case's design differs from the paper's L-35 (empty: it is the L-35),
+    as "key value (the paper: value)" phrases."""
+    out = []
+    for key, paper_value, unit, factor in _DESIGN:
+        value = _case_value(case, key)
+        if value is None:
+            out.append(f"{key} absent (the paper: {paper_value * factor:g} {unit})")
+        elif abs(value - paper_value) > 1e-6 * abs(paper_value):
+            out.append(
+                f"{key} {value * factor:g} {unit} (the paper: {paper_value * factor:g} {unit})"
+            )
+    return out
