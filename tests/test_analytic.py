@@ -460,13 +460,9 @@ def test_fe_sj_equals_band_average_of_eq23_with_tip_mass() -> None:
     assert mean * G * DEG * 5.0 == pytest.approx(0.258, abs=1e-3)
 
 
-def test_max_jerk_is_gyro_range_over_fe_sj() -> None:
-    """4844 G/s = 1250 mV / 0.258 mV/(G/s); 47,512 m/s^3; '19 G at 40 Hz' = j / omega."""
-    j_max = 1250.0 / 0.258
-    assert j_max == pytest.approx(4844.96, abs=0.01)
-    assert j_max * G == pytest.approx(47512, abs=1)
-    assert j_max / (2 * np.pi * 40.0) == pytest.approx(19.28, abs=0.01)
-    # With Eq. (23)'s own S_j at 40 Hz (mass at tip) the limit would be 4565 G/s.
+def test_max_jerk_with_eq23s_own_sj_at_40_hz() -> None:
+    """The paper's 4844 G/s is 1250 mV / 0.258 mV/(G/s) (its band S_j); with Eq. (23)'s own
+    S_j at 40 Hz (mass at the tip) the 250 deg/s gyroscope would reach 4565 G/s."""
     theta = abs(an.eq9_tip_rotation(L35, EI35, M_GYRO, MB35, 1.0))
     sj40 = an.eq23_sj(40.0, 138.95, 0.02, theta) * G * DEG
     assert 250.0 / sj40 == pytest.approx(4565, abs=2)

@@ -128,7 +128,7 @@ def test_placeholder_errors_fail_only_their_design(tmp_path):
 # --------------------------------------------------------------------------- one design
 
 
-def test_run_design_formulas_are_the_analytic_functions():
+def test_run_design_formulas_give_the_closed_form_values():
     row = run_design(L35, [], ["formulas"])
     assert row["error"] == ""
     assert row["f1_hz_eq26"] == pytest.approx(130.18, abs=0.01)
