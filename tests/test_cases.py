@@ -1,0 +1,164 @@
+"""Every file in cases/ runs end to end, and its numbers stay what they were.
+
+Each shipped case (the slow ones on a coarser mesh, as listed in ``RUNS``) is run through
+the command line into a temporary directory, and every number of its ``summary.json``
+(and of the study's ``study.csv``) is compared, to 1e-10 relative, with the copy in
+``tests/data/baseline/`` that was made before the redesign of the package (issue 13) by
+``python tests/test_cases.py --write-baseline`` at commit cdd1fa9. A number that changes
+is a change of physics and must be explained, not re-baselined.
+
+Keys that the redesign removed on purpose are listed in ``REMOVED``: the paper's numbers
+appear only in cases that ask for the comparison with ``reference: paper-l35``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+BASELINE = ROOT / "tests" / "data" / "baseline"
+NO_RENDER = ["--set", "output.render=false"]
+
+#: name -> (case file, extra command-line arguments); every cases/*.yaml appears here
+RUNS: dict[str, tuple[str, list[str]]] = {
+    "l35": ("cases/l35.yaml", []),
+    "l35-fabricated": ("cases/l35-fabricated.yaml", ["--set", "mesh.base_size=6 mm"]),
+    "l35-abaqus": ("cases/l35-abaqus.yaml", []),
+    "l35-gmsh-hex": ("cases/l35-gmsh-hex.yaml", []),
+    "l35-gmsh-tet": ("cases/l35-gmsh-tet.yaml", []),
+    "l35-beam": ("cases/l35.yaml", ["--set", "mesh.element=beam"]),
+    "l35-structural": ("cases/l35.yaml", ["--set", "harmonic.damping={structural: 0.04}"]),
+}
+STUDIES = {"table1": "cases/table1.yaml"}
+#: the study runs on a 2.5 mm hex20 mesh instead of 1 mm (same designs, same columns)
+STUDY_OVERRIDES = {"mesh": {"element": "hex20", "size": "2.5 mm", "thickness_layers": 1}}
+
+#: summary keys (dotted prefixes) the redesign dropped on purpose, per case (or "*")
+REMOVED: dict[str, tuple[str, ...]] = {
+    "*": ("case.sha256", "case.source", "jerkfem_version"),
+}
+#: study.csv columns that are not results (wall times)
+STUDY_SKIP = ("time_s",)
+
+
+def _leaves(obj, prefix=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _leaves(v, f"{prefix}.{k}" if prefix else str(k))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _leaves(v, f"{prefix}[{i}]")
+    else:
+        yield prefix, obj
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, bool) or isinstance(b, bool) or not isinstance(a, (int, float)):
+        return a == b
+    if not isinstance(b, (int, float)):
+        return False
+    if math.isnan(a) and math.isnan(b):
+        return True
+    return math.isclose(a, b, rel_tol=1e-10, abs_tol=1e-300)
+
+
+def _removed(name: str, key: str) -> bool:
+    prefixes = REMOVED["*"] + REMOVED.get(name, ())
+    return any(key == p or key.startswith(p + ".") or key.startswith(p + "[") for p in prefixes)
+
+
+def _run_case(name: str, out: Path) -> None:
+    from fem.cli import main
+
+    case, extra = RUNS[name]
+    code = main(["run", str(ROOT / case), "--out", str(out), *NO_RENDER, *extra])
+    assert code == 0, f"{case} {extra} exited {code}"
+
+
+def _study_file(name: str, tmp: Path) -> Path:
+    study = yaml.safe_load((ROOT / STUDIES[name]).read_text())
+    study["base"] = str((ROOT / STUDIES[name]).parent / study["base"])
+    study.setdefault("overrides", {}).update(STUDY_OVERRIDES)
+    path = tmp / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(study, sort_keys=False))
+    return path
+
+
+def _run_study(name: str, tmp: Path, out: Path) -> None:
+    from fem.cli import main
+
+    code = main(["study", str(_study_file(name, tmp)), "--out", str(out), "--serial",
+                 "--no-progress"])  # fmt: skip
+    assert code == 0, f"{STUDIES[name]} exited {code}"
+
+
+def test_every_case_file_is_covered():
+    covered = {c for c, _ in RUNS.values()} | set(STUDIES.values())
+    shipped = {f"cases/{p.name}" for p in (ROOT / "cases").glob("*.yaml")}
+    assert shipped <= covered, f"cases without an end-to-end run: {sorted(shipped - covered)}"
+
+
+@pytest.mark.parametrize("name", sorted(RUNS))
+def test_case_summary_matches_baseline(name, tmp_path):
+    _run_case(name, tmp_path / "out")
+    new = dict(_leaves(json.loads((tmp_path / "out" / "summary.json").read_text())))
+    old = dict(_leaves(json.loads((BASELINE / name / "summary.json").read_text())))
+    missing = [k for k in old if k not in new and not _removed(name, k)]
+    assert not missing, f"{name}: keys lost since the baseline: {missing[:10]}"
+    changed = [(k, old[k], new[k]) for k in old if k in new and not _removed(name, k)
+               and not _same(old[k], new[k])]  # fmt: skip
+    assert not changed, f"{name}: values changed since the baseline: {changed[:10]}"
+    back = [k for k in new if _removed(name, k) and not _removed("*", k)]
+    assert not back, f"{name}: keys that should be gone are back: {back[:10]}"
+
+
+@pytest.mark.parametrize("name", sorted(STUDIES))
+def test_study_matches_baseline(name, tmp_path):
+    _run_study(name, tmp_path, tmp_path / "out")
+    with open(tmp_path / "out" / "study.csv", newline="") as fh:
+        new = list(csv.DictReader(fh))
+    with open(BASELINE / name / "study.csv", newline="") as fh:
+        old = list(csv.DictReader(fh))
+    assert len(new) == len(old)
+    for row_old, row_new in zip(old, new):
+        for col, value in row_old.items():
+            if col.startswith(STUDY_SKIP):
+                continue
+            assert col in row_new, f"{name}: column {col} lost"
+            a, b = value, row_new[col]
+            try:
+                same = _same(float(a), float(b))
+            except ValueError:
+                same = a == b
+            assert same, f"{name} design {row_old['design']}: {col} {a} -> {b}"
+
+
+def _write_baseline() -> None:  # pragma: no cover - run by hand, once, before a redesign
+    import shutil
+    import tempfile
+
+    for name in RUNS:
+        with tempfile.TemporaryDirectory() as tmp:
+            _run_case(name, Path(tmp) / "out")
+            (BASELINE / name).mkdir(parents=True, exist_ok=True)
+            shutil.copy(Path(tmp) / "out" / "summary.json", BASELINE / name / "summary.json")
+    for name in STUDIES:
+        with tempfile.TemporaryDirectory() as tmp:
+            _run_study(name, Path(tmp), Path(tmp) / "out")
+            (BASELINE / name).mkdir(parents=True, exist_ok=True)
+            shutil.copy(Path(tmp) / "out" / "study.csv", BASELINE / name / "study.csv")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    if sys.argv[1:] == ["--write-baseline"]:
+        sys.path.insert(0, str(ROOT))
+        _write_baseline()
+    else:
+        sys.exit("usage: python tests/test_cases.py --write-baseline")
