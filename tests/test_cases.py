@@ -127,7 +127,7 @@ def test_study_matches_baseline(name, tmp_path):
     with open(BASELINE / name / "study.csv", newline="") as fh:
         old = list(csv.DictReader(fh))
     assert len(new) == len(old)
-    for row_old, row_new in zip(old, new):
+    for row_old, row_new in zip(old, new, strict=True):
         for col, value in row_old.items():
             if col.startswith(STUDY_SKIP):
                 continue
