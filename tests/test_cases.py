@@ -43,6 +43,7 @@ STUDY_OVERRIDES = {"mesh": {"element": "hex20", "size": "2.5 mm", "thickness_lay
 #: summary keys (dotted prefixes) the redesign dropped on purpose, per case (or "*")
 REMOVED: dict[str, tuple[str, ...]] = {
     "*": ("case.sha256", "case.source", "jerkfem_version"),
+    "l35-fabricated": ("paper",),  # not the paper's design: no reference: key
 }
 #: study.csv columns that are not results (wall times)
 STUDY_SKIP = ("time_s",)
