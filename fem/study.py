@@ -64,7 +64,7 @@ from fem.case import (  # apply_override is the --set mechanism; load_yaml reads
     read_text,
 )
 from fem.errors import CaseError, JerkfemError
-from fem.references import paper_l35
+from fem.references import paper_l35, reference_of
 from fem.sensor import G_ACCEL, band_statistics
 from fem.solve.threads import single_threaded_blas
 from fem.units import shown
@@ -399,11 +399,13 @@ def fe_columns(case: Case, method: str) -> dict[str, Any]:
 
 
 def paper_columns(case: Case) -> dict[str, Any]:
-    """Paper Table 1 values when the design is one of its 18 (5 g, 5 mm from the tip)."""
+    """Paper Table 1 values when the case asks for the paper (``reference: paper-l35``)
+    and the design is one of its 18 (5 g, 5 mm from the tip)."""
     s, pm = case.geometry.cantilever, case.point_mass
     offset = s.length - pm.position[0] if pm is not None else None
     if (
-        pm is None
+        reference_of(case) is not paper_l35
+        or pm is None
         or abs(pm.mass - paper_l35.TABLE1_MASS_KG) > 1e-9
         or abs(offset - paper_l35.TABLE1_MASS_OFFSET_FROM_TIP_M) > 1e-9
     ):

@@ -125,3 +125,12 @@ def test_terminal_summary_reads_the_analysis(l35) -> None:
     assert f"= {band.mean * 5:.4f} mV/(G/s)" in lines[-1]
     without = analyse(load_case(CASES / "l35.yaml", ["mesh.element=beam", "harmonic=null"]))
     assert not terminal_summary(without).splitlines()[-1].startswith("S_j")
+
+
+def test_a_study_shows_table1_only_for_a_case_that_asks_for_the_paper() -> None:
+    from fem.study import run_design
+
+    assert run_design(CASES / "l35.yaml", [], ["formulas"])["paper_model"] == 10
+    row = run_design(CASES / "l35.yaml", ["reference=null"], ["formulas"])
+    assert "paper_model" not in row and "f1_hz_paper_fea" not in row
+    assert row["f1_hz_euler_bernoulli"] == pytest.approx(137.24, abs=0.005)
