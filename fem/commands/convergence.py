@@ -94,9 +94,10 @@ def closed_form(case) -> dict[str, list[tuple[str, float]]]:
     """Closed-form values per tracked quantity, as (label, value) pairs.
 
     A bare clamped strip (no base, no point mass) gets the exact Euler-Bernoulli and
-    Timoshenko answers; a sensor gets the paper's formulas and the exact beam solutions
-    of :func:`fem.closed_forms.evaluate`; a case with ``reference: paper-l35`` also the
-    paper's FEA and Table 3 values.
+    Timoshenko answers; a sensor the exact beam solutions of
+    :func:`fem.closed_forms.evaluate`; a case with ``reference: paper-l35`` also the
+    paper's formulas for its strip and, if it is the paper's design, the paper's FEA and
+    Table 3 values.
     """
     from fem import analytic, closed_forms
     from fem.references import reference_of
@@ -127,27 +128,31 @@ def closed_form(case) -> dict[str, list[tuple[str, float]]]:
             ],
             "rotation_deg_per_g": [("beam qL^3/6EI", math.degrees(rot))],
         }  # fmt: skip
-    r = closed_forms.evaluate(case).as_summary()
+    forms = closed_forms.evaluate(case)
     out: dict[str, list[tuple[str, float]]] = {
         "f1_hz": [
-            ("exact EB, mass at its position", r["f1_hz_euler_bernoulli"]),
-            ("exact EB, plate modulus E/(1-nu^2)", r["f1_hz_euler_bernoulli_plate_modulus"]),
-            ("exact EB, mass at the tip", r["f1_hz_euler_bernoulli_mass_at_tip"]),
-            ("paper Eq. 26 as printed", r["f1_hz_eq26_as_printed"]),
+            ("exact EB, mass at its position", forms.f1_hz_euler_bernoulli),
+            ("exact EB, plate modulus E/(1-nu^2)", forms.f1_hz_euler_bernoulli_plate_modulus),
         ],
-        "tip_mm_per_g": [
-            ("EB, mass at its position", r["beam_tip_deflection_mm_per_G"]),
-            ("paper Eq. 10 = Eq. 17 at 0 Hz (mass at tip)", r["eq10_tip_deflection_mm_per_G"]),
-        ],
-        "rotation_deg_per_g": [
-            ("EB slope at the mass", r["beam_rotation_at_mass_deg_per_G"]),
-            ("paper Eq. 9 (mass at tip)", r["eq9_tip_rotation_deg_per_G"]),
-        ],
+        "tip_mm_per_g": [("EB, mass at its position", forms.beam_tip_deflection_mm_per_G)],
+        "rotation_deg_per_g": [("EB slope at the mass", forms.beam_rotation_at_mass_deg_per_G)],
     }
-    if "f1_hz_eq26_as_tabulated" in r:
-        out["f1_hz"].append(("paper Eq. 26 as tabulated", r["f1_hz_eq26_as_tabulated"]))
     paper = reference_of(case)
-    if paper is not None:
+    if paper is None:
+        return out
+    out["f1_hz"] += [
+        ("exact EB, mass at the tip", forms.f1_hz_euler_bernoulli_mass_at_tip),
+        ("paper Eq. 26 as printed", forms.f1_hz_eq26_as_printed),
+    ]
+    if forms.f1_hz_eq26_as_tabulated is not None:
+        out["f1_hz"].append(("paper Eq. 26 as tabulated", forms.f1_hz_eq26_as_tabulated))
+    out["tip_mm_per_g"].append(
+        ("paper Eq. 10 = Eq. 17 at 0 Hz (mass at tip)", forms.eq10_tip_deflection_mm_per_G)
+    )
+    out["rotation_deg_per_g"].append(
+        ("paper Eq. 9 (mass at tip)", forms.eq9_tip_rotation_deg_per_G)
+    )
+    if not paper.design_differences(case):  # the paper's results belong to its design
         tip = paper.VALUES.tip_deflection_mm_1g_1hz
         out["f1_hz"].append(("paper Table 1 FEA (ANSYS)", paper.VALUES.f1_hz_fea))
         out["tip_mm_per_g"].append((f"paper Table 3, 1 Hz, 1 G ({tip:g} printed)", tip))
