@@ -18,7 +18,7 @@ def sdof_base_excitation(
     (viscous / modal ratio zeta), or with structural (hysteretic) damping eta
     ``H = -1 / (wn^2 (1 + i eta) - w^2)``.  Give at most one of zeta and eta (neither:
     undamped).  At resonance ``|H| = 1 / (2 zeta wn^2)`` resp. ``1 / (eta wn^2)``.
-    Source: Rao ch. 3 (harmonic base excitation; hysteretic damping); DESIGN.md.
+    Source: Rao ch. 3 (harmonic base excitation; hysteretic damping).
     """
     if zeta is not None and eta is not None:
         raise ValueError("Give either zeta (viscous) or eta (structural) damping, not both.")
