@@ -84,7 +84,7 @@ class Analysis:
     modal: ModalResult
     static: StaticResult
     harmonic: HarmonicResult | None
-    references: ClosedForms
+    closed_forms: ClosedForms
     timings: dict[str, float] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
 

@@ -94,7 +94,7 @@ def test_a_different_design_gets_the_formulas_not_the_papers_results(aluminium, 
         assert "Eq. 26" in text  # its formula, evaluated for this strip
         for number in ("138.95", "0.0516", "4844", "1026.11"):
             assert number not in text, number
-    forms = aluminium.references
+    forms = aluminium.closed_forms
     assert f"| paper Eq. 26 as printed | {forms.f1_hz_eq26_as_printed:.5g} |" in md
 
 

@@ -57,7 +57,7 @@ def summary(an: Analysis, case_sha256: str) -> dict:
             "gyro_rotation_rad": an.static.gyro_rotation,
             "gyro_rotation_deg": an.static.gyro_rotation * RAD_TO_DEG,
         },
-        "references": an.references.as_summary(),
+        "references": an.closed_forms.as_summary(),
         "warnings": list(an.warnings),
     }
     paper = reference_of(case)

@@ -72,7 +72,7 @@ def mode_rows(analysis) -> Rows:
 
 def frequency_rows(analysis) -> Rows:
     """The first frequency against the closed forms (and the paper, when referenced)."""
-    forms = analysis.references
+    forms = analysis.closed_forms
     paper = reference_of(analysis.case)
     f1 = float(analysis.modal.frequencies_hz[0])
     rows: list[list] = [["FE (this run)", f1, ""]]
@@ -104,7 +104,7 @@ def frequency_rows(analysis) -> Rows:
 def static_rows(analysis) -> Rows:
     """Static 1 G tip deflection and gyroscope rotation against beam theory (and the
     paper's Eqs. 9-10 with the mass at the tip, when referenced)."""
-    forms, static = analysis.references, analysis.static
+    forms, static = analysis.closed_forms, analysis.static
     with_paper = reference_of(analysis.case) is not None
     header = ["quantity", "FE", "beam theory, mass where the case puts it"]
     rows: list[list] = [
@@ -182,7 +182,7 @@ def sensitivity_rows(analysis) -> Rows:
 
 def sj_note(analysis, paper: ModuleType) -> str:
     """Why the paper's S_j differs from this run's (the mass position in Eq. 23)."""
-    forms = analysis.references
+    forms = analysis.closed_forms
     return (
         f"The paper's S_j = {paper.VALUES.S_j_deg_s_per_G_s:g} (deg/s)/(G/s) is its Eq. 23 "
         "with the gyroscope mass at the tip "
