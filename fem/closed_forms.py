@@ -15,10 +15,14 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
+
+if TYPE_CHECKING:
+    from fem.case import Case
 
 
 @dataclass(frozen=True)
@@ -80,7 +84,7 @@ class ClosedForms:
         return out
 
 
-def evaluate(case) -> ClosedForms:
+def evaluate(case: Case) -> ClosedForms:
     """The closed forms for the case's strip (``geometry.cantilever``), material and
     point mass (its x position, clipped to the strip)."""
     from fem import analytic  # scipy.optimize: 0.15 s to import, needed only here

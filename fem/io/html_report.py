@@ -18,11 +18,16 @@ import html
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import ModuleType
+from typing import TYPE_CHECKING
 
 from fem import __version__
 from fem.io import report
 from fem.references import reference_of
 from fem.render import thumbnail_png
+
+if TYPE_CHECKING:
+    from fem.pipeline import Analysis
+
 
 __all__ = ["html_report", "PAPER_SECTION", "SECTIONS"]
 
@@ -107,7 +112,7 @@ def _figure(png: Path, caption: str, anchor: str | None = None) -> str:
     )
 
 
-def _probe_value(analysis, frequency_hz: float, key: str) -> float | None:
+def _probe_value(analysis: Analysis, frequency_hz: float, key: str) -> float | None:
     """A 1 G probe result at the probe nearest ``frequency_hz`` (within 2 %)."""
     harmonic = analysis.harmonic
     probes = [] if harmonic is None else [p for p in harmonic.probes if p["acceleration_g"] == 1]
@@ -119,7 +124,7 @@ def _probe_value(analysis, frequency_hz: float, key: str) -> float | None:
     return float(best[key])
 
 
-def _paper_rows(analysis, paper: ModuleType) -> report.Rows:
+def _paper_rows(analysis: Analysis, paper: ModuleType) -> report.Rows:
     """This run against the paper's reported numbers (FE, experiment, formulas)."""
     values = paper.VALUES
     pct = report.pct
@@ -157,7 +162,7 @@ def _paper_rows(analysis, paper: ModuleType) -> report.Rows:
     return ["quantity", "this run", "paper", "run vs paper"], rows
 
 
-def _model_section(analysis) -> list[str]:
+def _model_section(analysis: Analysis) -> list[str]:
     case, model = analysis.case, analysis.model
     rows: list[list] = [
         ["element", f"{model.element} ({model.mesh.cell_type})"],
@@ -186,7 +191,7 @@ def _model_section(analysis) -> list[str]:
     return out
 
 
-def _modes_section(an, directory: Path, thumbnails: Mapping[str, Path]) -> list[str]:
+def _modes_section(an: Analysis, directory: Path, thumbnails: Mapping[str, Path]) -> list[str]:
     header, rows = report.mode_rows(an)
     thumbs, figures = [], []
     for row in rows:
@@ -212,7 +217,7 @@ def _modes_section(an, directory: Path, thumbnails: Mapping[str, Path]) -> list[
 
 
 def html_report(
-    analysis,
+    analysis: Analysis,
     directory: str | Path,
     thumbnails: Mapping[str, Path] | None = None,
     case_sha256: str = "",

@@ -12,14 +12,18 @@ for a case that asks for them (``reference: paper-l35``, :mod:`fem.references`).
 from __future__ import annotations
 
 from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
 from fem.references import reference_of
 
+if TYPE_CHECKING:
+    from fem.pipeline import Analysis
 
-def paper_results(analysis) -> ModuleType | None:
+
+def paper_results(analysis: Analysis) -> ModuleType | None:
     """The case's reference when its published *results* apply: the case asks for it and
     is the published design. (Its formulas apply to any design: :func:`reference_of`.)"""
     paper = reference_of(analysis.case)
@@ -50,7 +54,7 @@ Rows = tuple[list[str], list[list]]
 """A table as (header, rows); cells are numbers (formatted by the writer) or strings."""
 
 
-def model_sentence(analysis) -> str:
+def model_sentence(analysis: Analysis) -> str:
     """One sentence: element, cell counts, DOFs and masses."""
     model = analysis.model
     parts = ", ".join(f"{k} {v * 1e3:.4f} g" for k, v in model.part_masses.items())
@@ -61,7 +65,7 @@ def model_sentence(analysis) -> str:
     )
 
 
-def mode_rows(analysis) -> Rows:
+def mode_rows(analysis: Analysis) -> Rows:
     """Mode table: frequency and effective mass fractions."""
     modal = analysis.modal
     return (
@@ -70,7 +74,7 @@ def mode_rows(analysis) -> Rows:
     )
 
 
-def frequency_rows(analysis) -> Rows:
+def frequency_rows(analysis: Analysis) -> Rows:
     """The first frequency against the closed forms (and the paper, when referenced)."""
     forms = analysis.closed_forms
     paper = reference_of(analysis.case)
@@ -101,7 +105,7 @@ def frequency_rows(analysis) -> Rows:
     return ["source", "f1 (Hz)", "FE vs source"], rows
 
 
-def static_rows(analysis) -> Rows:
+def static_rows(analysis: Analysis) -> Rows:
     """Static 1 G tip deflection and gyroscope rotation against beam theory (and the
     paper's Eqs. 9-10 with the mass at the tip, when referenced)."""
     forms, static = analysis.closed_forms, analysis.static
@@ -119,7 +123,7 @@ def static_rows(analysis) -> Rows:
     return header, rows
 
 
-def harmonic_sentence(analysis) -> str:
+def harmonic_sentence(analysis: Analysis) -> str:
     """Method, damping and frequency grid of the sweep."""
     harmonic = analysis.harmonic
     return (
@@ -128,7 +132,7 @@ def harmonic_sentence(analysis) -> str:
     )
 
 
-def probe_rows(analysis) -> Rows:
+def probe_rows(analysis: Analysis) -> Rows:
     """Probe amplitudes in the paper's Table 3 layout: a row per level, two columns a probe."""
     harmonic = analysis.harmonic
     labels = list(dict.fromkeys(r["probe"] for r in harmonic.probes))
@@ -151,7 +155,7 @@ def gyro_mV_per_deg_s(analysis) -> float:
     return analysis.case.sensor.gyro_sensitivity / RAD_TO_DEG * 1e3
 
 
-def sensitivity_rows(analysis) -> Rows:
+def sensitivity_rows(analysis: Analysis) -> Rows:
     """Band sensitivity and calibration fit (against the paper's, for its design)."""
     harmonic = analysis.harmonic
     band, cal = harmonic.band, harmonic.calibration
@@ -180,7 +184,7 @@ def sensitivity_rows(analysis) -> Rows:
     return ["quantity", "FE", "paper"], [[*r, c] for r, c in zip(rows, claims, strict=True)]
 
 
-def sj_note(analysis, paper: ModuleType) -> str:
+def sj_note(analysis: Analysis, paper: ModuleType) -> str:
     """Why the paper's S_j differs from this run's (the mass position in Eq. 23)."""
     forms = analysis.closed_forms
     return (
@@ -192,7 +196,7 @@ def sj_note(analysis, paper: ModuleType) -> str:
     )
 
 
-def reference_sentence(analysis, paper: ModuleType) -> str:
+def reference_sentence(analysis: Analysis, paper: ModuleType) -> str:
     """Which paper the report compares with, and whether the case is that paper's design."""
     text = f"Compared with the paper {paper.CITATION}."
     differences = paper.design_differences(analysis.case)
@@ -206,7 +210,7 @@ def reference_sentence(analysis, paper: ModuleType) -> str:
     return text
 
 
-def markdown_report(analysis) -> str:
+def markdown_report(analysis: Analysis) -> str:
     """report.md: model, modes, closed forms, statics, harmonic response, sensitivity."""
     case = analysis.case
     paper = reference_of(case)
@@ -253,7 +257,7 @@ def markdown_report(analysis) -> str:
     return "\n".join(out) + "\n"
 
 
-def terminal_summary(analysis) -> str:
+def terminal_summary(analysis: Analysis) -> str:
     """The lines ``jerkfem run`` prints when it is done: the modes, the static 1 G
     response and, with a harmonic section, the band sensitivity and calibration."""
     modal = analysis.modal

@@ -13,6 +13,10 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from fem.case import Case
 
 NAME = "paper-l35"
 """The value of a case's ``reference:`` key that selects this comparison."""
@@ -141,7 +145,7 @@ _DESIGN: tuple[tuple[str, float, str, float], ...] = (
 """The L-35 design the paper's numbers belong to (its Sec. 2.4)."""
 
 
-def _case_value(case: object, key: str) -> float | None:
+def _case_value(case: Case, key: str) -> float | None:
     strip = case.geometry.cantilever
     point_mass = case.point_mass
     values = {
@@ -156,7 +160,7 @@ def _case_value(case: object, key: str) -> float | None:
     return values[key]
 
 
-def design_differences(case: object) -> list[str]:
+def design_differences(case: Case) -> list[str]:
     """Where the case's design differs from the paper's L-35 (empty: it is the L-35),
     as "key value (the paper: value)" phrases."""
     out = []
