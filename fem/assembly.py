@@ -31,6 +31,7 @@ from fem.elements.quadrature import gauss_legendre_hex
 from fem.errors import MeshError
 from fem.material import IsotropicMaterial
 from fem.mesh import Mesh
+from fem.mesh.quality import degenerate_cells, name_cells
 
 SOLID_ELEMENTS = {"hex8": hex8, "hex8i": hex8i, "hex20": hex20, "tet10": tet10}
 
@@ -183,6 +184,18 @@ def _reference_data(module, order: int):
     return xi, np.ascontiguousarray(n), np.ascontiguousarray(dn), w
 
 
+def _check_jacobians(mesh: Mesh, *dn: np.ndarray) -> None:
+    """Refuse cells whose det J is not positive at the kernel's reference points (before
+    the kernel runs: hex8i inverts J at the centre, which fails inside numba)."""
+    bad = degenerate_cells(mesh, np.concatenate(dn, axis=0))
+    if bad.size:
+        raise MeshError(
+            f"{bad.size} cell(s) have a non-positive Jacobian (inverted or degenerate), "
+            f"{name_cells(mesh, bad, limit=10)}; fix the node order or the geometry of those "
+            "cells."
+        )
+
+
 def assemble(
     mesh: Mesh,
     element: str,
@@ -196,7 +209,8 @@ def assemble(
 
     ``materials[material_id[e]]`` is cell e's material (default: all cells material 0).
     ``lumped`` gives an HRZ-lumped diagonal mass; ``reduced`` selects 2x2x2 stiffness
-    integration for hex20. Raises MeshError naming cells with a non-positive Jacobian.
+    integration for hex20. Raises MeshError naming cells with a non-positive Jacobian at
+    any integration point (checked before the element kernel runs).
     """
     if element not in SOLID_ELEMENTS:
         raise ValueError(
@@ -220,10 +234,11 @@ def assemble(
     color_ptr, color_elems = color_cells(cells, mesh.n_nodes)
     kdata = np.zeros(pattern.indices.size)
     mdata = np.zeros(pattern.m_indices.size)
-    min_det = np.empty(n_cells)
+    min_det = np.empty(n_cells)  # the kernels report det J too; _check_jacobians ran first
     if element == "hex8i":
         xi, n, dn, w = _reference_data(hex8, hex8i.STIFFNESS_ORDER)
         _, dn0 = hex8.shape_functions(np.zeros((1, 3)))
+        _check_jacobians(mesh, dn, dn0)
         assemble_hex8i(
             points, cells, color_ptr, color_elems, mat, lam, mu, rho,
             np.ascontiguousarray(xi), n, dn, w, np.ascontiguousarray(dn0[0]), lumped,
@@ -237,18 +252,12 @@ def assemble(
         )
         _, _, k_dn, k_w = _reference_data(module, k_order)
         _, m_n, m_dn, m_w = _reference_data(module, module.MASS_ORDER)
+        _check_jacobians(mesh, k_dn, m_dn)
         assemble_isoparametric(
             points, cells, color_ptr, color_elems, mat, lam, mu, rho,
             k_dn, k_w, m_n, m_dn, m_w, lumped,
             pattern.node_indptr, pattern.node_indices, kdata, mdata, min_det,
         )  # fmt: skip
-    bad = np.flatnonzero(~(min_det > 0.0))
-    if bad.size:
-        shown = ", ".join(str(i) for i in bad[:10]) + (" ..." if bad.size > 10 else "")
-        raise MeshError(
-            f"{bad.size} cell(s) have a non-positive Jacobian (inverted or degenerate), "
-            f"cell ids {shown}; fix the node order or the geometry of those cells."
-        )
     shape = (pattern.n_dofs, pattern.n_dofs)
     K = sp.csr_matrix((kdata, pattern.indices, pattern.indptr), shape=shape)
     M = sp.csr_matrix((mdata, pattern.m_indices, pattern.m_indptr), shape=shape)

@@ -103,16 +103,21 @@ def build_mesh(case) -> Mesh:
 
     An imported mesh carries only the sets ``mesh.sets`` selects: node sets ``fixed``,
     ``coupling`` (default: the boundary nodes) and ``tip``, cell sets ``strip`` and
-    ``base`` (see :func:`fem.mesh.io.resolve_roles`).
+    ``base`` (see :func:`fem.mesh.roles.resolve_roles`).
     """
     if getattr(case.mesh, "file", None) is not None:
-        from fem.mesh.io import read_mesh, resolve_roles
+        from fem.mesh.read import CellTypeError, read_mesh
+        from fem.mesh.roles import SelectionError, resolve_roles
 
         try:
             mesh = read_mesh(mesh_file_path(case), case.mesh.element, scale=case.mesh.unit)
+            return resolve_roles(mesh, dict(case.mesh.sets), source=repr(case.mesh.file))
+        except SelectionError as exc:
+            raise CaseError(exc.key, exc.message) from None
+        except CellTypeError as exc:
+            raise CaseError("mesh.element", str(exc)) from None
         except MeshError as exc:
             raise CaseError("mesh.file", str(exc)) from None
-        return resolve_roles(mesh, dict(case.mesh.sets), source=repr(case.mesh.file))
     geo = case.geometry
     s = geo.cantilever
     base = None if geo.base is None else (geo.base.length, geo.base.width, geo.base.height)
@@ -159,7 +164,7 @@ def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
         return build_beam_model(case, mesh, lumped)
     mesh = mesh if mesh is not None else build_mesh(case)
     element = case.mesh.element
-    imported = "coupling" in mesh.node_sets  # a mesh file's roles (fem.mesh.io)
+    imported = "coupling" in mesh.node_sets  # a mesh file's roles (fem.mesh.roles)
     mats = [
         IsotropicMaterial(m.youngs_modulus, m.poisson_ratio, m.density)
         for m in (case.material, case.base_material)

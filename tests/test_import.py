@@ -18,8 +18,9 @@ from fem.case import load_case, parse_case
 from fem.cli import main
 from fem.errors import CaseError, MeshError
 from fem.mesh import Mesh
-from fem.mesh.io import read_mesh, resolve_roles, surface_nodes
 from fem.mesh.quality import cell_volumes, min_jacobian_ratio
+from fem.mesh.read import read_mesh
+from fem.mesh.roles import SelectionError, resolve_roles, surface_nodes
 from fem.model import build_mesh, build_model
 from fem.solve.modal import factor_shifted, solve_modal
 
@@ -210,7 +211,7 @@ def test_a_list_unites_selectors_and_tolerance_widens_a_plane(l35_file_mesh) -> 
     ],
 )  # fmt: skip
 def test_bad_set_names_and_empty_selections(l35_file_mesh, sets, key, fragment) -> None:
-    with pytest.raises(CaseError) as info:
+    with pytest.raises(SelectionError) as info:
         _resolve(l35_file_mesh, **sets)
     assert info.value.key == key and fragment in info.value.message
 
@@ -353,9 +354,9 @@ def _sets_with(**changes) -> dict:
     ("updates", "copy_mesh", "fragments"),
     [
         ({}, False, ["error: mesh.file: cannot read the mesh file", "no such file"]),
-        ({"file": "mesh/garbage.msh"}, True, ["mesh.file: ", "malformed"]),
+        ({"file": "mesh/garbage.msh"}, True, ["mesh.file: ", "truncated at line 2"]),
         ({"file": "mesh/l35.obj2"}, True, ["mesh.file: ", "does not know the extension"]),
-        ({"element": "tet10"}, True, ["mesh.file: ", "needs 10-node tetrahedra",
+        ({"element": "tet10"}, True, ["mesh.element: ", "needs 10-node tetrahedra",
                                       "set mesh.element to hex20"]),
         (_sets_with(fixed="BOTTOM"), True, ["mesh.sets.fixed: there is no set 'BOTTOM'",
                                             "FIXED, TIP, TOP", "BASE, STRIP"]),

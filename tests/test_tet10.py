@@ -16,8 +16,9 @@ from fem.constraints import build_reduction
 from fem.elements import tet10
 from fem.errors import MeshError
 from fem.mesh import Mesh
-from fem.mesh.io import read_mesh, surface_nodes
 from fem.mesh.quality import cell_volumes, min_jacobian_ratio
+from fem.mesh.read import read_mesh
+from fem.mesh.roles import surface_nodes
 from fem.solve.modal import solve_modal
 
 # --------------------------------------------------------------------------- meshes

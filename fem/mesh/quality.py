@@ -1,4 +1,5 @@
-"""Element geometry checks: Jacobians at integration points and nodes, volumes."""
+"""Element geometry checks: Jacobians at integration points and nodes, volumes, and the
+names of cells in messages (the file's element numbers where the mesh has them)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,36 @@ from fem.elements.quadrature import gauss_legendre_hex
 from fem.mesh.types import Mesh
 
 _SHAPES = {"hexahedron": hex8, "hexahedron20": hex20, "tetra10": tet10}
+
+#: det J below this times the cube of a cell's extent: the cell is degenerate (flat)
+DEGENERATE_DET = 1e-10
+
+
+def name_cells(mesh: Mesh, indices: np.ndarray, limit: int = 8) -> str:
+    """``"elements 6, 7 of the file"`` (the file's numbers, ``Mesh.cell_ids``) or, for a
+    generated mesh, ``"cell ids 5, 6"`` (0-based), at most ``limit`` of them."""
+    indices = np.asarray(indices, dtype=np.int64)
+    more = " ..." if indices.size > limit else ""
+    shown = indices[:limit]
+    if mesh.cell_ids is not None:
+        word = "element" if indices.size == 1 else "elements"
+        return f"{word} {', '.join(map(str, mesh.cell_ids[shown].tolist()))}{more} of the file"
+    return f"cell ids {', '.join(map(str, shown.tolist()))}{more}"
+
+
+def degenerate_cells(mesh: Mesh, dn: np.ndarray, chunk: int = 4096) -> np.ndarray:
+    """Indices of the cells whose det J is not clearly positive (inverted, flat, or not
+    finite) at any reference point of ``dn`` (shape-function derivatives, (q, 3, n))."""
+    dn = np.asarray(dn, dtype=float)
+    bad = []
+    for start in range(0, mesh.n_cells, chunk):
+        xe = mesh.points[mesh.cells[start : start + chunk]]  # (e, n, 3)
+        with np.errstate(all="ignore"):
+            det = np.linalg.det(dn[None] @ xe[:, None])  # (e, q)
+            extent = np.ptp(xe, axis=1).max(axis=1)
+            ok = det.min(axis=1) > DEGENERATE_DET * extent**3
+        bad.append(start + np.flatnonzero(~ok))
+    return np.concatenate(bad) if bad else np.zeros(0, dtype=np.int64)
 
 
 def _rule(cell_type: str, order: int) -> tuple[np.ndarray, np.ndarray]:

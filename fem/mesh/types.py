@@ -31,6 +31,8 @@ class Mesh:
 
     ``node_sets`` map a name to sorted unique node indices; ``cell_sets`` map a name to
     sorted unique cell indices (e.g. ``strip`` and ``base`` for material assignment).
+    ``cell_ids`` holds the file's own number of each cell (Abaqus element ids, gmsh
+    element tags) for messages; ``None`` for a generated mesh (cells are named by index).
     """
 
     points: np.ndarray  # (n_nodes, 3) float64
@@ -38,6 +40,7 @@ class Mesh:
     cell_type: str  # meshio name: "hexahedron" | "hexahedron20" | "tetra10"
     node_sets: dict[str, np.ndarray] = field(default_factory=dict)
     cell_sets: dict[str, np.ndarray] = field(default_factory=dict)
+    cell_ids: np.ndarray | None = None  # (n_cells,) int64, the file's element numbers
 
     @property
     def n_nodes(self) -> int:

@@ -14,6 +14,10 @@ file's named sets converted to node and cell sets:
   ``NAME``; an integer array with other values (``gmsh:physical``, ``CellEntityIds``,
   ``material``) gives one set per value, named ``NAME=VALUE``.
 
+Before meshio reads an Abaqus or ASCII gmsh file, :mod:`fem.mesh.file_text` checks its
+text (empty, truncated, NUL bytes, undefined or duplicate numbers) and keeps the file's
+element numbers, which the mesh carries as ``Mesh.cell_ids`` for every later message.
+
 Node order: meshio already converts gmsh's order to VTK's (gmsh's ``tetra10`` swaps the
 last two edge nodes and its ``hexahedron20`` orders the edges differently); Abaqus
 C3D10/C3D20 and VTK share one order. :func:`read_mesh` still checks every midside node
@@ -21,11 +25,10 @@ against its edge (a wrong order puts it half an edge away) and the assembly chec
 the Jacobians, so a file with another order is an error, not wrong results.
 
 Lower-dimensional cells are dropped after their sets are read, and nodes that no volume
-cell uses are removed (node indices are renumbered, sets follow).
-
-:func:`resolve_roles` then turns a case's ``mesh.sets`` (set names or geometric
-selectors, see ``docs/meshes-and-rendering.md``) into the sets the model uses: node
-sets ``fixed``, ``coupling`` and ``tip``, cell sets ``strip`` and ``base``.
+cell uses are removed (node indices are renumbered, sets follow). Every failure is a
+:class:`~fem.errors.MeshError` of one sentence naming the file; the caller that knows
+the case adds the case key (``mesh.file``, or ``mesh.element`` for
+:class:`CellTypeError`).
 """
 
 from __future__ import annotations
@@ -33,24 +36,31 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from fem.elements import hex20, tet10
-from fem.errors import CaseError, MeshError
+from fem.errors import MeshError
+from fem.mesh.file_text import FileNumbers, scan_file
+from fem.mesh.quality import name_cells
 from fem.mesh.types import Mesh
 
 __all__ = [
     "ELEMENT_CELL_TYPE",
-    "ROLES",
+    "CellTypeError",
     "mesh_from_meshio",
     "read_mesh",
-    "resolve_roles",
-    "surface_nodes",
 ]
+
+#: the largest coordinate (m) a part may have: beyond it the file's numbers or unit are off
+MAX_COORDINATE_M = 1e3
+
+
+class CellTypeError(MeshError):
+    """The file's cells do not fit the element the case asks for (``mesh.element``)."""
+
 
 #: case element -> the meshio volume cell type it needs
 ELEMENT_CELL_TYPE: dict[str, str] = {
@@ -90,37 +100,6 @@ _FIX_FOR = {
 #: corner pairs of the edges behind each midside node, by cell type (VTK order)
 _MIDSIDE_EDGES = {"hexahedron20": hex20.EDGES, "tetra10": tet10.EDGES}
 
-#: the faces of each volume cell type: (corner nodes, all face nodes), VTK order
-_FACES = {
-    "hexahedron": np.array(
-        [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [0, 4, 7, 3], [1, 2, 6, 5]]
-    ),
-    "hexahedron20": np.array(
-        [
-            [0, 3, 2, 1, 11, 10, 9, 8],
-            [4, 5, 6, 7, 12, 13, 14, 15],
-            [0, 1, 5, 4, 8, 17, 12, 16],
-            [2, 3, 7, 6, 10, 19, 14, 18],
-            [0, 4, 7, 3, 16, 15, 19, 11],
-            [1, 2, 6, 5, 9, 18, 13, 17],
-        ]
-    ),
-    "tetra10": np.array(
-        [[0, 2, 1, 6, 5, 4], [0, 1, 3, 4, 8, 7], [1, 2, 3, 5, 9, 8], [0, 3, 2, 7, 9, 6]]
-    ),
-}
-_FACE_CORNERS = {"hexahedron": 4, "hexahedron20": 4, "tetra10": 3}
-
-#: case roles -> what they select
-ROLES: dict[str, str] = {
-    "fixed": "nodes",
-    "coupling": "nodes",
-    "tip": "nodes",
-    "strip": "cells",
-    "base": "cells",
-}
-
-
 # --------------------------------------------------------------------------- reading
 
 
@@ -128,8 +107,9 @@ def read_mesh(path: str | os.PathLike, element: str, scale: float = 1.0) -> Mesh
     """Read a mesh file for ``element`` (hex8, hex8i, hex20 or tet10) with its named sets.
 
     ``scale`` converts the file's coordinates to metres (0.001 for a file in mm).
-    Raises :class:`~fem.errors.MeshError` with one sentence for a missing or unreadable
-    file, a cell type that does not fit ``element``, or misplaced midside nodes.
+    Raises :class:`~fem.errors.MeshError` with one sentence for a missing, unreadable or
+    malformed file, a cell type that does not fit ``element`` (:class:`CellTypeError`),
+    impossible coordinates or misplaced midside nodes.
     """
     path = Path(path)
     shown = repr(str(path))
@@ -137,54 +117,68 @@ def read_mesh(path: str | os.PathLike, element: str, scale: float = 1.0) -> Mesh
         raise MeshError(f"cannot read the mesh file {shown} (no such file); check the path.")
     if path.is_dir():
         raise MeshError(f"cannot read the mesh file {shown} (it is a directory); give a file path.")
-    raw = _read_meshio(path, shown)
-    return mesh_from_meshio(raw, element, scale=scale, source=str(path))
+    formats = _formats(path, shown)
+    numbers = scan_file(path, formats[0], shown)
+    raw = _read_meshio(path, formats, shown)
+    return mesh_from_meshio(raw, element, scale=scale, source=str(path), numbers=numbers)
 
 
-def _read_meshio(path: Path, shown: str):
-    """``meshio`` read without its side effects, failures as one MeshError sentence.
-
-    ``meshio.read`` prints each failed reader's message and calls ``sys.exit`` when no
-    reader succeeds (and tries ANSYS before gmsh for ``.msh``), so the readers are
-    called one by one here, gmsh first.
-    """
+def _formats(path: Path, shown: str) -> list[str]:
+    """meshio's formats for the file's extension, gmsh first for ``.msh`` (meshio would
+    try ANSYS first)."""
     import meshio
-    from meshio import _helpers
 
     formats: list[str] = []
     for k in range(len(path.suffixes)):
         ext = "".join(path.suffixes[k:]).lower()
         formats += meshio.extension_to_filetypes.get(ext, [])
-    formats = sorted(dict.fromkeys(formats), key=lambda f: f != "gmsh")
-    readers = getattr(_helpers, "reader_map", {})
-    formats = [f for f in formats if f in readers]
     if not formats:
         raise MeshError(
             f"cannot read the mesh file {shown} (meshio does not know the extension "
             f"{path.suffix!r}); give a file such as NAME.msh (gmsh), NAME.inp (Abaqus) or "
             "NAME.vtu (VTK)."
         )
+    return sorted(dict.fromkeys(formats), key=lambda f: f != "gmsh")
+
+
+def _read_meshio(path: Path, formats: list[str], shown: str):
+    """``meshio.read`` in each format in turn, its printing silenced, its failures as one
+    MeshError sentence (meshio prints a reader's ReadError and exits when none succeeds)."""
+    import meshio
+
     reasons = []
     for fmt in formats:
+        printed = io.StringIO()
         try:
-            with (
-                contextlib.redirect_stdout(io.StringIO()),
-                contextlib.redirect_stderr(io.StringIO()),
-            ):
-                return readers[fmt](str(path))
+            with contextlib.redirect_stdout(printed), contextlib.redirect_stderr(io.StringIO()):
+                return meshio.read(path, file_format=fmt)
         except (Exception, SystemExit) as exc:  # readers fail with many types on bad files
-            text = _one_line(exc) or "not a valid file of this format"
-            reasons.append(f"as {fmt}: {type(exc).__name__}: {text}")
+            said = printed.getvalue().splitlines()
+            text = (said[0] if said and isinstance(exc, SystemExit) else _one_line(exc)) or (
+                "not a valid file of this format"
+            )
+            reasons.append(f"as {fmt}: {_one_line(text)}")
     raise MeshError(
         f"cannot read the mesh file {shown} ({reasons[0]}); the file looks "
         "malformed: re-export it as gmsh .msh, Abaqus .inp or VTK .vtu."
     )
 
 
-def mesh_from_meshio(raw, element: str, scale: float = 1.0, source: str = "the mesh") -> Mesh:
-    """Convert a ``meshio.Mesh`` to a :class:`Mesh` of ``element`` cells with named sets."""
+def mesh_from_meshio(
+    raw,
+    element: str,
+    scale: float = 1.0,
+    source: str = "the mesh",
+    numbers: FileNumbers | None = None,
+) -> Mesh:
+    """Convert a ``meshio.Mesh`` to a :class:`Mesh` of ``element`` cells with named sets.
+
+    ``numbers`` (from :func:`fem.mesh.file_text.scan_file`) gives the file's node and
+    element numbers for messages and ``Mesh.cell_ids``; without them cells are named by
+    their 0-based index.
+    """
     if element not in ELEMENT_CELL_TYPE:
-        raise MeshError(
+        raise CellTypeError(
             f"element {element!r} cannot be read from a mesh file; use one of "
             f"{', '.join(ELEMENT_CELL_TYPE)}."
         )
@@ -207,12 +201,12 @@ def mesh_from_meshio(raw, element: str, scale: float = 1.0, source: str = "the m
             if others
             else f"re-mesh with {_DESCRIPTION[want]}: {_FIX_FOR[want]}"
         )
-        raise MeshError(
+        raise CellTypeError(
             f"{shown} holds {found}, but mesh.element {element} needs {_DESCRIPTION[want]}; {hint}."
         )
     if len(types) > 1:
         extra = ", ".join(f"{n} {_DESCRIPTION.get(t, t)}" for t, n in types.items() if t != want)
-        raise MeshError(
+        raise CellTypeError(
             f"{shown} mixes {_DESCRIPTION[want]} with {extra}; jerkfem needs one cell type: "
             f"re-mesh with {_DESCRIPTION[want]} only."
         )
@@ -222,9 +216,9 @@ def mesh_from_meshio(raw, element: str, scale: float = 1.0, source: str = "the m
         raise MeshError(f"{shown} has points of shape {points.shape}; expected (n, 3).")
     if points.shape[1] == 2:
         points = np.column_stack([points, np.zeros(len(points))])
+    node_ids = _aligned_node_ids(numbers, len(points))
+    _check_coordinates(points, float(scale), node_ids, shown)
     points = points * float(scale)
-    if not np.all(np.isfinite(points)):
-        raise MeshError(f"{shown} has NaN or infinite coordinates; fix the file.")
 
     block_ids = [i for i, b in enumerate(raw.cells) if b.type == want]
     offsets = {}
@@ -234,7 +228,10 @@ def mesh_from_meshio(raw, element: str, scale: float = 1.0, source: str = "the m
         start += len(raw.cells[i].data)
     cells = np.vstack([np.asarray(raw.cells[i].data, dtype=np.int64) for i in block_ids])
     if cells.min() < 0 or cells.max() >= len(points):
-        raise MeshError(f"{shown} has cells that refer to missing nodes; fix the file.")
+        raise MeshError(
+            f"{shown} has cells that refer to nodes the file does not define; fix the file."
+        )
+    cell_ids = _aligned_cell_ids(numbers, raw, block_ids)
 
     node_members, cell_members = _named_members(raw)
     node_sets_full: dict[str, np.ndarray] = {}
@@ -270,9 +267,50 @@ def mesh_from_meshio(raw, element: str, scale: float = 1.0, source: str = "the m
         cell_type=want,
         node_sets=node_sets,
         cell_sets=cell_sets,
+        cell_ids=cell_ids,
     )
     _check_midside_nodes(mesh, shown)
     return mesh
+
+
+def _aligned_cell_ids(numbers: FileNumbers | None, raw, block_ids: list[int]) -> np.ndarray | None:
+    """The file's numbers of the volume cells, or None when they cannot be matched to
+    meshio's blocks."""
+    if numbers is None or len(numbers.cell_ids) != len(raw.cells):
+        return None
+    if any(len(ids) != len(b.data) for ids, b in zip(numbers.cell_ids, raw.cells, strict=True)):
+        return None
+    return np.concatenate([numbers.cell_ids[i] for i in block_ids]).astype(np.int64)
+
+
+def _aligned_node_ids(numbers: FileNumbers | None, n_points: int) -> np.ndarray | None:
+    if numbers is None or numbers.node_ids.size != n_points:
+        return None
+    return numbers.node_ids
+
+
+def _check_coordinates(
+    points: np.ndarray, scale: float, node_ids: np.ndarray | None, shown: str
+) -> None:
+    """Finite coordinates within MAX_COORDINATE_M of the origin (in metres)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        metres = np.abs(points) * scale
+    finite = np.isfinite(points).all(axis=1)
+    far = ~(metres <= MAX_COORDINATE_M).all(axis=1)
+    bad = np.flatnonzero(~finite | far)
+    if not bad.size:
+        return
+    k = int(bad[0])
+    node = f"node {node_ids[k]}" if node_ids is not None else f"the node of index {k}"
+    value = points[k][np.argmax(~np.isfinite(points[k]) | (metres[k] > MAX_COORDINATE_M))]
+    if not finite[k]:
+        raise MeshError(
+            f"{node} of {shown} has the coordinate {value}; give every node finite coordinates."
+        )
+    raise MeshError(
+        f"{node} of {shown} has the coordinate {value:g}, more than {MAX_COORDINATE_M:g} m from "
+        f"the origin with mesh.unit {scale:g} m; check the file's numbers and mesh.unit."
+    )
 
 
 def _one_line(exc: Any) -> str:
@@ -358,7 +396,8 @@ def _indicator_sets(name: str, data: np.ndarray):
 
 
 def _check_midside_nodes(mesh: Mesh, shown: str) -> None:
-    """Midside nodes must sit near the middle of their edge (catches a wrong node order)."""
+    """Midside nodes must sit near the middle of their edge (catches a wrong node order);
+    an edge of zero length is a degenerate cell, named as such."""
     edges = _MIDSIDE_EDGES.get(mesh.cell_type)
     if edges is None:
         return
@@ -367,184 +406,17 @@ def _check_midside_nodes(mesh: Mesh, shown: str) -> None:
     a, b = p[ends[..., 0]], p[ends[..., 1]]
     mid = p[mesh.cells[:, mesh.cells.shape[1] - len(edges) :]]  # (n, e, 3)
     length = np.linalg.norm(b - a, axis=-1)
-    off = np.linalg.norm(mid - 0.5 * (a + b), axis=-1) / np.maximum(length, 1e-300)
-    bad = np.flatnonzero((off > 0.35).any(axis=1) | (length <= 0.0).any(axis=1))
+    collapsed = np.flatnonzero((length <= 0.0).any(axis=1))
+    if collapsed.size:
+        raise MeshError(
+            f"{shown}: {collapsed.size} of {mesh.n_cells} cells are degenerate (two corners "
+            f"at one point; {name_cells(mesh, collapsed)}); remesh them or fix their nodes."
+        )
+    off = np.linalg.norm(mid - 0.5 * (a + b), axis=-1) / length
+    bad = np.flatnonzero((off > 0.35).any(axis=1))
     if bad.size:
         raise MeshError(
             f"{shown}: {bad.size} of {mesh.n_cells} cells have midside nodes away from the "
-            f"middle of their edges (cell ids {', '.join(map(str, bad[:5].tolist()))}"
-            f"{' ...' if bad.size > 5 else ''}), so the file's node order is not VTK's; "
-            "export it from gmsh or as Abaqus C3D10/C3D20."
+            f"middle of their edges ({name_cells(mesh, bad)}), so the file's node order is "
+            "not VTK's; export it from gmsh or as Abaqus C3D10/C3D20."
         )
-
-
-# --------------------------------------------------------------------------- surfaces
-
-
-def surface_nodes(mesh: Mesh) -> np.ndarray:
-    """Sorted indices of the nodes on the boundary (faces used by one cell only),
-    including the midside nodes of quadratic cells."""
-    faces = _FACES[mesh.cell_type]
-    nc = _FACE_CORNERS[mesh.cell_type]
-    all_faces = mesh.cells[:, faces].reshape(-1, faces.shape[1])
-    key = np.sort(all_faces[:, :nc], axis=1)
-    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    outer = counts[inverse.ravel()] == 1
-    return np.unique(all_faces[outer].ravel()).astype(np.int64)
-
-
-# --------------------------------------------------------------------------- roles
-
-
-def resolve_roles(
-    mesh: Mesh,
-    sets: Mapping[str, Sequence[Any]],
-    source: str = "the mesh file",
-) -> Mesh:
-    """The model mesh of an imported file: only the role sets, selected as the case says.
-
-    ``sets`` maps a role (``fixed``, ``coupling``, ``tip``, ``strip``, ``base``) to a
-    sequence of selectors (objects with ``key``, ``kind`` = ``name`` | ``plane`` |
-    ``box`` | ``point`` and the fields of :class:`fem.case.SetSelector`); several
-    selectors of one role are united. ``coupling`` defaults to every boundary node;
-    ``strip`` to every cell not in ``base``. Raises :class:`~fem.errors.CaseError`
-    naming the ``mesh.sets`` key of a set name not in the file or an empty selection.
-    """
-    node_sets: dict[str, np.ndarray] = {}
-    cell_sets: dict[str, np.ndarray] = {}
-    size = _model_size(mesh)
-    for role, selectors in sets.items():
-        if role not in ROLES:
-            continue
-        if ROLES[role] == "nodes":
-            parts = [_select_nodes(mesh, s, size, source) for s in selectors]
-            node_sets[role] = np.unique(np.concatenate(parts)).astype(np.int64)
-        else:
-            parts = [_select_cells(mesh, s, source) for s in selectors]
-            cell_sets[role] = np.unique(np.concatenate(parts)).astype(np.int64)
-    if "coupling" not in node_sets:
-        node_sets["coupling"] = surface_nodes(mesh)
-    if "strip" in cell_sets and "base" in cell_sets:
-        both = np.intersect1d(cell_sets["strip"], cell_sets["base"])
-        if both.size:
-            raise CaseError(
-                "mesh.sets.base",
-                f"{both.size} cells are in both mesh.sets.strip and mesh.sets.base; "
-                "give each cell one material.",
-            )
-    elif "strip" not in cell_sets:
-        base = cell_sets.get("base", np.zeros(0, np.int64))
-        cell_sets["strip"] = np.setdiff1d(np.arange(mesh.n_cells, dtype=np.int64), base)
-    return Mesh(
-        points=mesh.points,
-        cells=mesh.cells,
-        cell_type=mesh.cell_type,
-        node_sets=node_sets,
-        cell_sets=cell_sets,
-    )
-
-
-def _model_size(mesh: Mesh) -> float:
-    lo, hi = mesh.points.min(axis=0), mesh.points.max(axis=0)
-    return float(np.linalg.norm(hi - lo)) or 1.0
-
-
-def _mm(x: float) -> str:
-    return f"{x * 1e3:.6g}"
-
-
-def _extent(mesh: Mesh) -> str:
-    lo, hi = mesh.points.min(axis=0), mesh.points.max(axis=0)
-    return ", ".join(f"{ax} {_mm(a)} to {_mm(b)}" for ax, a, b in zip("xyz", lo, hi, strict=True))
-
-
-def _available(mesh: Mesh) -> str:
-    nodes = ", ".join(sorted(mesh.node_sets)) or "none"
-    cells = ", ".join(sorted(mesh.cell_sets)) or "none"
-    return f"node sets: {nodes}; cell sets: {cells}"
-
-
-def _tolerance(sel: Any, size: float) -> float:
-    tol = getattr(sel, "tolerance", None)
-    return float(tol) if tol is not None else 1e-5 * size
-
-
-def _select_nodes(mesh: Mesh, sel: Any, size: float, source: str) -> np.ndarray:
-    p = mesh.points
-    if sel.kind == "name":
-        if sel.name in mesh.node_sets:
-            nodes = mesh.node_sets[sel.name]
-        elif sel.name in mesh.cell_sets:
-            nodes = np.unique(mesh.cells[mesh.cell_sets[sel.name]].ravel())
-        else:
-            raise CaseError(
-                sel.key,
-                f"there is no set {sel.name!r} in {source} ({_available(mesh)}); use one of "
-                "those names or a selector such as {plane: 'x = 0'}.",
-            )
-        if nodes.size == 0:
-            raise CaseError(sel.key, f"the set {sel.name!r} in {source} has no nodes.")
-        return np.asarray(nodes, np.int64)
-    tol = _tolerance(sel, size)
-    if sel.kind == "plane":
-        nodes = np.flatnonzero(np.abs(p[:, sel.axis] - sel.value) <= tol)
-    elif sel.kind == "box":
-        lo, hi = np.asarray(sel.box[:3]), np.asarray(sel.box[3:])
-        nodes = np.flatnonzero(np.all((p >= lo - tol) & (p <= hi + tol), axis=1))
-    elif sel.kind == "point":
-        d = np.linalg.norm(p - np.asarray(sel.point), axis=1)
-        k = int(np.argmin(d))
-        if d[k] > 0.1 * size:
-            raise CaseError(
-                sel.key,
-                f"the nearest node to {sel.text} is {_mm(d[k])} mm away, more than a tenth "
-                f"of the model (which spans {_extent(mesh)} mm); check the point and its units.",
-            )
-        nodes = np.array([k])
-    else:  # pragma: no cover - the case parser only makes the kinds above
-        raise CaseError(sel.key, f"unknown selector kind {sel.kind!r}.")
-    if nodes.size == 0:
-        raise CaseError(
-            sel.key,
-            f"the selector {sel.text} catches no node (tolerance {tol * 1e3:.3g} mm); the model "
-            f"spans {_extent(mesh)} mm: check the coordinates and their units.",
-        )
-    return nodes.astype(np.int64)
-
-
-def _select_cells(mesh: Mesh, sel: Any, source: str) -> np.ndarray:
-    if sel.kind == "name":
-        if sel.name in mesh.cell_sets:
-            cells = mesh.cell_sets[sel.name]
-            if cells.size == 0:
-                raise CaseError(sel.key, f"the cell set {sel.name!r} in {source} is empty.")
-            return np.asarray(cells, np.int64)
-        if sel.name in mesh.node_sets:
-            raise CaseError(
-                sel.key,
-                f"{sel.name!r} in {source} is a set of nodes (a surface or node set); "
-                f"materials need a set of cells ({_available(mesh)}).",
-            )
-        raise CaseError(
-            sel.key,
-            f"there is no set {sel.name!r} in {source} ({_available(mesh)}); use one of "
-            "those names or a {box: [...]} selector.",
-        )
-    if sel.kind == "box":
-        n_corner = {"hexahedron": 8, "hexahedron20": 8, "tetra10": 4}[mesh.cell_type]
-        centre = mesh.points[mesh.cells[:, :n_corner]].mean(axis=1)
-        lo, hi = np.asarray(sel.box[:3]), np.asarray(sel.box[3:])
-        tol = _tolerance(sel, _model_size(mesh))
-        cells = np.flatnonzero(np.all((centre >= lo - tol) & (centre <= hi + tol), axis=1))
-        if cells.size == 0:
-            raise CaseError(
-                sel.key,
-                f"the selector {sel.text} holds no cell centre; the model spans "
-                f"{_extent(mesh)} mm: check the coordinates and their units.",
-            )
-        return cells.astype(np.int64)
-    raise CaseError(
-        sel.key,
-        f"a {sel.kind} selector picks nodes, but this role needs cells; give a cell set "
-        "name or a {box: [xmin, ymin, zmin, xmax, ymax, zmax]} selector.",
-    )

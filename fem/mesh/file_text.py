@@ -1,0 +1,417 @@
+"""A mesh file's text checked before meshio reads it, so that errors use the file's words.
+
+meshio reads a well-formed file quickly but reports a malformed one in its own terms
+(``KeyError: np.int64(9999)``, ``cannot reshape array of size 128``), maps a gmsh node tag
+the file never defines to some other node, and drops the file's element numbers.
+:func:`scan_file` reads an Abaqus ``.inp`` or an ASCII gmsh ``.msh`` once and either
+raises :class:`~fem.errors.MeshError` naming the line and the file's own node and element
+numbers, or returns those numbers (:class:`FileNumbers`) in the order meshio reads them.
+Other formats (VTU, binary gmsh) pass through unchecked; their cells are named by index.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from fem.errors import MeshError
+
+__all__ = ["FileNumbers", "scan_file"]
+
+#: nodes per element of the Abaqus element types meshio reads
+_ABAQUS_NODES: dict[str, int] = {
+    **dict.fromkeys(["T2D2", "T2D2H", "T3D2", "T3D2H", "B21", "B21H", "B31", "B31H"], 2),
+    **dict.fromkeys(["T2D3", "T2D3H", "T3D3", "T3D3H", "B22", "B22H", "B32", "B32H"], 3),
+    **dict.fromkeys(["B33", "B33H", "CPS3", "STRI3", "S3", "S3R", "S3RS", "R3D3"], 3),
+    **dict.fromkeys(["CPS4", "CPS4R", "S4", "S4R", "S4RS", "S4RSW", "S4R5", "CAX4P"], 4),
+    **dict.fromkeys(["S8R", "S8R5"], 8),
+    "S9R5": 9,
+    **dict.fromkeys(["STRI65", "CPE6", "C3D6"], 6),
+    **dict.fromkeys(["C3D8", "C3D8H", "C3D8I", "C3D8IH", "C3D8R", "C3D8RH"], 8),
+    **dict.fromkeys(["C3D20", "C3D20H", "C3D20R", "C3D20RH"], 20),
+    **dict.fromkeys(["C3D4", "C3D4H"], 4),
+    **dict.fromkeys(["C3D10", "C3D10H", "C3D10I", "C3D10M", "C3D10MH"], 10),
+    "C3D15": 15,
+}
+
+#: nodes per element of the gmsh element types (gmsh reference manual, MSH format)
+_GMSH_NODES: dict[int, int] = {
+    1: 2, 2: 3, 3: 4, 4: 4, 5: 8, 6: 6, 7: 5, 8: 3, 9: 6, 10: 9,
+    11: 10, 12: 27, 13: 18, 14: 14, 15: 1, 16: 8, 17: 20, 18: 15, 19: 13,
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class FileNumbers:
+    """The file's own numbers: element ids per cell block (meshio's block order) and
+    node ids in meshio's point order."""
+
+    cell_ids: list[np.ndarray]
+    node_ids: np.ndarray
+
+
+def scan_file(path: Path, file_format: str, shown: str) -> FileNumbers | None:
+    """Check the text of ``path`` (read as ``file_format``); ``None`` when the format
+    is not one checked here. Raises MeshError with the line and the file's numbers."""
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise MeshError(
+            f"cannot read the mesh file {shown} ({reason}); check the path and its permissions."
+        ) from None
+    if not data.strip():
+        raise MeshError(f"the mesh file {shown} is empty; export the mesh again.")
+    if file_format == "gmsh" and _gmsh_is_binary(data):
+        return None
+    if file_format not in ("abaqus", "gmsh"):
+        return None
+    lines = _text_lines(data, shown)
+    if file_format == "abaqus":
+        return _AbaqusScan(lines, shown).run()
+    return _scan_gmsh(lines, shown)
+
+
+def _line_of(data: bytes, offset: int) -> int:
+    return data.count(b"\n", 0, offset) + 1
+
+
+def _text_lines(data: bytes, shown: str) -> list[str]:
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise MeshError(
+            f"line {_line_of(data, nul)} of the mesh file {shown} holds a NUL byte, so the "
+            "file is damaged (or binary); export the mesh again as text."
+        )
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise MeshError(
+            f"line {_line_of(data, exc.start)} of the mesh file {shown} is not text (byte "
+            f"0x{data[exc.start]:02x}), so the file is damaged or binary; export the mesh "
+            "again as text."
+        ) from None
+    return text.splitlines()
+
+
+def _gmsh_is_binary(data: bytes) -> bool:
+    head = data[:200].split(b"\n")
+    if len(head) < 2 or head[0].strip() != b"$MeshFormat":
+        return False
+    fields = head[1].split()
+    return len(fields) >= 2 and fields[1] == b"1"
+
+
+def _cut(text: str) -> str:
+    text = text.strip()
+    return repr(text if len(text) <= 60 else text[:57] + "...")
+
+
+def _undefined_node_error(shown: str, element: int, line: int, node: int) -> MeshError:
+    return MeshError(
+        f"node {node} is referenced but not defined: element {element} (line {line} of the "
+        f"mesh file {shown}) uses it; add the node or fix the element's node list."
+    )
+
+
+def _duplicate_error(shown: str, what: str, number: int, first: int, second: int) -> MeshError:
+    return MeshError(
+        f"{what} {number} is defined twice in the mesh file {shown} (lines {first} and "
+        f"{second}); give every {what} its own number."
+    )
+
+
+def _bad_coordinate_error(shown: str, node: int, line: int, value: float) -> MeshError:
+    return MeshError(
+        f"node {node} (line {line} of the mesh file {shown}) has the coordinate {value}; "
+        "give every node finite coordinates."
+    )
+
+
+# --------------------------------------------------------------------------- Abaqus
+
+
+class _AbaqusScan:
+    """One pass over an Abaqus input file, keyword block by keyword block (meshio's rules:
+    ``**`` comments, ``*KEYWORD, PARAM=VALUE`` lines, comma-separated data lines)."""
+
+    def __init__(self, lines: Sequence[str], shown: str):
+        self.lines = lines
+        self.shown = shown
+        self.node_line: dict[int, int] = {}  # node id -> line number
+        self.element_line: dict[int, int] = {}
+        self.cell_ids: list[np.ndarray] = []
+        self.aligned = True  # False once a block meshio reads cannot be numbered here
+
+    def run(self) -> FileNumbers | None:
+        keyword_at = [
+            i
+            for i, line in enumerate(self.lines)
+            if line.startswith("*") and not line.startswith("**")
+        ]
+        bounds = list(zip(keyword_at, [*keyword_at[1:], len(self.lines)], strict=True))
+        for start, end in bounds:
+            head = self.lines[start]
+            keyword = head.partition(",")[0].strip().lstrip("*").strip().upper()
+            params = _abaqus_params(head)
+            if keyword == "NODE":
+                self._nodes(start, end)
+            elif keyword == "ELEMENT":
+                self._elements(start, end, params.get("TYPE", ""))
+            elif keyword == "NSET" and "GENERATE" not in params:
+                self._node_set(start, end, params.get("NSET", "?"))
+            elif keyword == "INCLUDE":
+                self.aligned = False  # meshio merges the included file's blocks
+        if self.node_line and not self.element_line:
+            raise MeshError(
+                f"the mesh file {self.shown} defines nodes but no *ELEMENT block (it ends at "
+                f"line {len(self.lines)}): it looks truncated; export the mesh again."
+            )
+        if not self.aligned:
+            return None
+        return FileNumbers(self.cell_ids, np.fromiter(self.node_line, dtype=np.int64))
+
+    def _data_lines(self, start: int, end: int):
+        for i in range(start + 1, end):
+            line = self.lines[i]
+            if line.strip() and not line.startswith("**"):
+                yield i + 1, line
+
+    def _truncated(self, line_no: int) -> str:
+        return f"; the file is truncated at line {line_no}" if line_no == len(self.lines) else ""
+
+    def _nodes(self, start: int, end: int) -> None:
+        for line_no, line in self._data_lines(start, end):
+            fields = line.strip().split(",")
+            try:
+                node = int(fields[0])
+                coords = [float(x) for x in fields[1:]]
+            except ValueError:
+                raise MeshError(
+                    f"line {line_no} of the mesh file {self.shown} is not a node line 'id, x, "
+                    f"y, z' ({_cut(line)}){self._truncated(line_no)}; fix or export the file "
+                    "again."
+                ) from None
+            if len(coords) != 3:
+                raise MeshError(
+                    f"node {node} (line {line_no} of the mesh file {self.shown}) has "
+                    f"{len(coords)} coordinates, not 3 (x, y, z){self._truncated(line_no)}; fix "
+                    "or export the file again."
+                )
+            if node in self.node_line:
+                raise _duplicate_error(self.shown, "node", node, self.node_line[node], line_no)
+            for value in coords:
+                if not math.isfinite(value):
+                    raise _bad_coordinate_error(self.shown, node, line_no, value)
+            self.node_line[node] = line_no
+
+    def _elements(self, start: int, end: int, element_type: str) -> None:
+        per_element = _ABAQUS_NODES.get(element_type.upper())
+        if per_element is None:
+            self.aligned = False  # meshio names the unknown type itself
+            return
+        numbers: list[int] = []
+        lines_of: list[int] = []
+        rows: list[tuple[int, list[int]]] = []
+        for line_no, line in self._data_lines(start, end):
+            try:
+                values = [int(k) for k in line.split(",") if k.strip()]
+            except ValueError:
+                raise MeshError(
+                    f"line {line_no} of the mesh file {self.shown} is not an element line "
+                    f"'id, node, node, ...' ({_cut(line)}){self._truncated(line_no)}; fix or "
+                    "export the file again."
+                ) from None
+            numbers += values
+            lines_of += [line_no] * len(values)
+            rows.append((line_no, values))
+        width = per_element + 1
+        if len(numbers) % width:
+            one_per_line = rows and len(rows[0][1]) == width
+            odd = next((r for r in rows if len(r[1]) != width), None) if one_per_line else None
+            start_at = len(numbers) // width * width
+            line_no, element = odd if odd else (lines_of[start_at], numbers[start_at:])
+            raise MeshError(
+                f"element {element[0]} (line {line_no} of the mesh file {self.shown}) does not "
+                f"have the {per_element} nodes of a {element_type}"
+                f"{self._truncated(lines_of[-1])}; fix the element's node list or its TYPE."
+            )
+        table = np.asarray(numbers, dtype=np.int64).reshape(-1, width)
+        for row, element in enumerate(table[:, 0].tolist()):
+            line_no = lines_of[row * width]
+            if element in self.element_line:
+                raise _duplicate_error(
+                    self.shown, "element", element, self.element_line[element], line_no
+                )
+            self.element_line[element] = line_no
+        known = np.fromiter(self.node_line, dtype=np.int64)
+        missing = ~np.isin(table[:, 1:], known)
+        if missing.any():
+            row, col = np.argwhere(missing)[0]
+            raise _undefined_node_error(
+                self.shown, int(table[row, 0]), lines_of[row * width], int(table[row, 1 + col])
+            )
+        self.cell_ids.append(table[:, 0].copy())
+
+    def _node_set(self, start: int, end: int, name: str) -> None:
+        for line_no, line in self._data_lines(start, end):
+            try:
+                values = [int(k) for k in line.split(",") if k.strip()]
+            except ValueError:
+                return  # a set of set names: meshio reads those itself
+            for node in values:
+                if node not in self.node_line:
+                    raise MeshError(
+                        f"node {node} is referenced but not defined: the node set {name} (line "
+                        f"{line_no} of the mesh file {self.shown}) lists it; remove it from the "
+                        "set or add the node."
+                    )
+
+
+def _abaqus_params(head: str) -> dict[str, str]:
+    params = {}
+    for part in head.split(",")[1:]:
+        key, _, value = part.partition("=")
+        params[key.strip().upper()] = value.strip()
+    return params
+
+
+# --------------------------------------------------------------------------- gmsh
+
+
+def _scan_gmsh(lines: Sequence[str], shown: str) -> FileNumbers | None:
+    if not lines or lines[0].strip() != "$MeshFormat":
+        raise MeshError(
+            f"the mesh file {shown} does not start with $MeshFormat, so it is not a gmsh "
+            "mesh; export it from gmsh (File > Export, .msh) or give its real extension."
+        )
+    sections: dict[str, tuple[int, int]] = {}
+    i = 0
+    while i < len(lines):
+        line = lines[i].strip()
+        if not line:
+            i += 1
+            continue
+        if not line.startswith("$"):
+            raise MeshError(
+                f"line {i + 1} of the mesh file {shown} ({_cut(line)}) lies outside any "
+                "$Section ... $EndSection block; fix or export the file again."
+            )
+        name = line[1:]
+        try:
+            end = next(j for j in range(i + 1, len(lines)) if lines[j].strip() == f"$End{name}")
+        except StopIteration:
+            raise MeshError(
+                f"the mesh file {shown} is truncated at line {len(lines)}: the ${name} "
+                f"section of line {i + 1} has no $End{name}; export the mesh again."
+            ) from None
+        sections.setdefault(name, (i + 1, end))
+        i = end + 1
+    version = lines[1].split()[0] if len(lines) > 1 and lines[1].split() else "?"
+    if not version.startswith("4") or "Nodes" not in sections or "Elements" not in sections:
+        return None  # msh 2.2 and files without nodes: meshio's reading decides
+    reader = _GmshBlocks(lines, shown)
+    node_ids, node_line = reader.nodes(*sections["Nodes"])
+    cell_ids = reader.elements(*sections["Elements"], node_line)
+    return FileNumbers(cell_ids, node_ids)
+
+
+class _GmshBlocks:
+    """The entity blocks of a msh 4.1 ``$Nodes`` and ``$Elements`` section."""
+
+    def __init__(self, lines: Sequence[str], shown: str):
+        self.lines = lines
+        self.shown = shown
+
+    def _numbers(self, index: int, convert, what: str, count: int | None = None) -> list:
+        if index >= self.end:
+            raise MeshError(
+                f"the {self.section} section of the mesh file {self.shown} ends at line "
+                f"{self.end + 1} before {what}: a line is missing; export the mesh again."
+            )
+        line = self.lines[index]
+        try:
+            values = [convert(v) for v in line.split()]
+        except ValueError:
+            values = None
+        if values is None or (count is not None and len(values) != count):
+            raise MeshError(
+                f"line {index + 1} of the mesh file {self.shown} should hold {what} but holds "
+                f"{_cut(line)}: a line is missing, extra or damaged; export the mesh again."
+            )
+        return values
+
+    def nodes(self, first: int, end: int) -> tuple[np.ndarray, dict[int, int]]:
+        self.section, self.end = "$Nodes", end
+        n_blocks = self._numbers(first, int, "the node header (4 numbers)", 4)[0]
+        at = first + 1
+        tags: list[int] = []
+        node_line: dict[int, int] = {}
+        for _ in range(n_blocks):
+            _, _, parametric, n = self._numbers(at, int, "a node block header (4 numbers)", 4)
+            block = [self._numbers(at + 1 + k, int, "a node tag", 1)[0] for k in range(n)]
+            for k, tag in enumerate(block):
+                line_no = at + n + 2 + k
+                coords = self._numbers(at + n + 1 + k, float, f"the coordinates of node {tag}")
+                if len(coords) < 3:
+                    self._numbers(at + n + 1 + k, float, f"the coordinates of node {tag}", 3)
+                for value in coords[:3]:
+                    if not math.isfinite(value):
+                        raise _bad_coordinate_error(self.shown, tag, line_no, value)
+                if tag in node_line:
+                    raise _duplicate_error(self.shown, "node", tag, node_line[tag], at + 2 + k)
+                node_line[tag] = at + 2 + k
+            tags += block
+            at += 1 + 2 * n
+            del parametric
+        self._expect_end(at)
+        return np.asarray(tags, dtype=np.int64), node_line
+
+    def elements(self, first: int, end: int, node_line: dict[int, int]) -> list[np.ndarray]:
+        self.section, self.end = "$Elements", end
+        n_blocks = self._numbers(first, int, "the element header (4 numbers)", 4)[0]
+        at = first + 1
+        cell_ids: list[np.ndarray] = []
+        element_line: dict[int, int] = {}
+        known = np.fromiter(node_line, dtype=np.int64)
+        for _ in range(n_blocks):
+            _, _, gmsh_type, n = self._numbers(at, int, "an element block header (4 numbers)", 4)
+            width = _GMSH_NODES.get(gmsh_type)
+            what = "an element line (a tag and its nodes)"
+            rows = [
+                self._numbers(at + 1 + k, int, what, None if width is None else width + 1)
+                for k in range(n)
+            ]
+            if width is None and len({len(r) for r in rows}) > 1:
+                self._numbers(at + 1 + 1, int, what, len(rows[0]))
+            table = np.asarray(rows, dtype=np.int64).reshape(n, -1)
+            for k, tag in enumerate(table[:, 0].tolist()):
+                if tag in element_line:
+                    raise _duplicate_error(
+                        self.shown, "element", tag, element_line[tag], at + 2 + k
+                    )
+                element_line[tag] = at + 2 + k
+            missing = ~np.isin(table[:, 1:], known)
+            if missing.any():
+                row, col = np.argwhere(missing)[0]
+                raise _undefined_node_error(
+                    self.shown, int(table[row, 0]), at + 2 + int(row), int(table[row, 1 + col])
+                )
+            cell_ids.append(table[:, 0].copy())
+            at += 1 + n
+        self._expect_end(at)
+        return cell_ids
+
+    def _expect_end(self, at: int) -> None:
+        while at < self.end and not self.lines[at].strip():
+            at += 1
+        if at != self.end:
+            raise MeshError(
+                f"line {at + 1} of the mesh file {self.shown} ({_cut(self.lines[at])}) follows "
+                f"the last block of the {self.section} section: its header counts do not match "
+                "its lines; export the mesh again."
+            )
