@@ -172,7 +172,12 @@ def build_model(case, mesh: Mesh | None = None, lumped: bool = False) -> Model:
     material_id = np.zeros(mesh.n_cells, dtype=np.int64)
     if "base" in mesh.cell_sets:
         material_id[mesh.cell_sets["base"]] = 1
-    K, M = assemble(mesh, element, mats, material_id, lumped=lumped)
+    try:
+        K, M = assemble(mesh, element, mats, material_id, lumped=lumped)
+    except MeshError as exc:  # inverted or degenerate cells of the user's file
+        if not imported:
+            raise
+        raise CaseError("mesh.file", f"{case.mesh.file!r}: {exc}") from None
     n_nodes = mesh.n_nodes
 
     pm = None

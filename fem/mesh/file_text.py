@@ -230,15 +230,29 @@ class _AbaqusScan:
             lines_of += [line_no] * len(values)
             rows.append((line_no, values))
         width = per_element + 1
+        counts = {len(values) for _, values in rows}
+        if len(counts) == 1 and width % counts.pop():  # one element a line, of another size
+            line_no, values = rows[0]
+            raise MeshError(
+                f"element {values[0]} (line {line_no} of the mesh file {self.shown}) lists "
+                f"{len(values) - 1} nodes, but the {per_element} nodes of a {element_type} "
+                "(its *ELEMENT TYPE) are expected; fix the TYPE or the node lists."
+            )
         if len(numbers) % width:
             one_per_line = rows and len(rows[0][1]) == width
             odd = next((r for r in rows if len(r[1]) != width), None) if one_per_line else None
             start_at = len(numbers) // width * width
             line_no, element = odd if odd else (lines_of[start_at], numbers[start_at:])
+            if lines_of[-1] == len(self.lines) and line_no == lines_of[-1]:
+                raise MeshError(
+                    f"the mesh file {self.shown} is truncated at line {line_no} (element "
+                    f"{element[0]} there lists {len(element) - 1} of the {per_element} nodes of "
+                    f"a {element_type}); export the mesh again."
+                )
             raise MeshError(
                 f"element {element[0]} (line {line_no} of the mesh file {self.shown}) does not "
-                f"have the {per_element} nodes of a {element_type}"
-                f"{self._truncated(lines_of[-1])}; fix the element's node list or its TYPE."
+                f"list the {per_element} nodes of a {element_type}; fix the element's node list "
+                "or its TYPE."
             )
         table = np.asarray(numbers, dtype=np.int64).reshape(-1, width)
         for row, element in enumerate(table[:, 0].tolist()):
@@ -382,12 +396,16 @@ class _GmshBlocks:
             _, _, gmsh_type, n = self._numbers(at, int, "an element block header (4 numbers)", 4)
             width = _GMSH_NODES.get(gmsh_type)
             what = "an element line (a tag and its nodes)"
-            rows = [
-                self._numbers(at + 1 + k, int, what, None if width is None else width + 1)
-                for k in range(n)
-            ]
-            if width is None and len({len(r) for r in rows}) > 1:
-                self._numbers(at + 1 + 1, int, what, len(rows[0]))
+            rows = [self._numbers(at + 1 + k, int, what) for k in range(n)]
+            for k, row in enumerate(rows):
+                if len(row) != (width + 1 if width is not None else len(rows[0])):
+                    expected = f"{width}" if width is not None else f"{len(rows[0]) - 1} (as above)"
+                    raise MeshError(
+                        f"element {row[0]} (line {at + 2 + k} of the mesh file {self.shown}) "
+                        f"lists {len(row) - 1} nodes, but its block (line {at + 1}, gmsh element "
+                        f"type {gmsh_type}) has {expected} nodes per element; fix the block's "
+                        "element type or the element, or export the mesh again."
+                    )
             table = np.asarray(rows, dtype=np.int64).reshape(n, -1)
             for k, tag in enumerate(table[:, 0].tolist()):
                 if tag in element_line:
