@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem.mesh.quality import min_jacobian_ratio
+from fem.mesh.quality import min_jacobian_ratio, name_cells
 from fem.mesh.types import Mesh
 
 DISTORTED_RATIO = 0.2  # min/max det J inside a cell below this: strongly distorted
@@ -32,10 +32,9 @@ def mesh_warnings(mesh: Mesh, element: str, thickness_layers: int | None = None)
         ratio = min_jacobian_ratio(mesh)
         bad = np.flatnonzero((ratio > 0) & (ratio < DISTORTED_RATIO))
         if bad.size:
-            ids = ", ".join(str(i) for i in bad[:8]) + (" ..." if bad.size > 8 else "")
             out.append(
                 f"{bad.size} element(s) are strongly distorted (det J varies more than "
-                f"{1 / DISTORTED_RATIO:g}x inside them; cell ids {ids}); their stresses and "
-                "stiffness are inaccurate: remesh them with straighter, squarer cells."
+                f"{1 / DISTORTED_RATIO:g}x inside them; {name_cells(mesh, bad)}); their stresses "
+                "and stiffness are inaccurate: remesh them with straighter, squarer cells."
             )
     return out

@@ -12,6 +12,7 @@ Other formats (VTU, binary gmsh) pass through unchecked; their cells are named b
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -137,14 +138,17 @@ def _bad_coordinate_error(shown: str, node: int, line: int, value: float) -> Mes
 
 class _AbaqusScan:
     """One pass over an Abaqus input file, keyword block by keyword block (meshio's rules:
-    ``**`` comments, ``*KEYWORD, PARAM=VALUE`` lines, comma-separated data lines)."""
+    ``**`` comments, ``*KEYWORD, PARAM=VALUE`` lines, comma-separated data lines). Each
+    block is read in bulk first; only a block found wrong is read again line by line, to
+    name the line."""
 
     def __init__(self, lines: Sequence[str], shown: str):
         self.lines = lines
         self.shown = shown
-        self.node_line: dict[int, int] = {}  # node id -> line number
-        self.element_line: dict[int, int] = {}
-        self.cell_ids: list[np.ndarray] = []
+        self.node_ids: list[np.ndarray] = []  # per *NODE block
+        self.node_lines: list[np.ndarray] = []  # their line numbers
+        self.cell_ids: list[np.ndarray] = []  # per *ELEMENT block
+        self.cell_lines: list[np.ndarray] = []
         self.aligned = True  # False once a block meshio reads cannot be numbered here
 
     def run(self) -> FileNumbers | None:
@@ -166,26 +170,47 @@ class _AbaqusScan:
                 self._node_set(start, end, params.get("NSET", "?"))
             elif keyword == "INCLUDE":
                 self.aligned = False  # meshio merges the included file's blocks
-        if self.node_line and not self.element_line:
+        if self.node_ids and not self.cell_ids and self.aligned:
             raise MeshError(
                 f"the mesh file {self.shown} defines nodes but no *ELEMENT block (it ends at "
                 f"line {len(self.lines)}): it looks truncated; export the mesh again."
             )
         if not self.aligned:
             return None
-        return FileNumbers(self.cell_ids, np.fromiter(self.node_line, dtype=np.int64))
+        return FileNumbers(self.cell_ids, _joined(self.node_ids))
 
-    def _data_lines(self, start: int, end: int):
-        for i in range(start + 1, end):
-            line = self.lines[i]
-            if line.strip() and not line.startswith("**"):
-                yield i + 1, line
+    def _data_lines(self, start: int, end: int) -> list[tuple[int, str]]:
+        return [
+            (i + 1, self.lines[i])
+            for i in range(start + 1, end)
+            if self.lines[i].strip() and not self.lines[i].startswith("**")
+        ]
 
     def _truncated(self, line_no: int) -> str:
         return f"; the file is truncated at line {line_no}" if line_no == len(self.lines) else ""
 
+    def _seen(self, ids: list[np.ndarray], lines: list[np.ndarray]) -> dict[int, int]:
+        return dict(zip(_joined(ids).tolist(), _joined(lines).tolist(), strict=True))
+
+    # ---- *NODE
+
     def _nodes(self, start: int, end: int) -> None:
-        for line_no, line in self._data_lines(start, end):
+        data = self._data_lines(start, end)
+        table = _comma_table([line for _, line in data], float, 4)
+        if table is not None and np.isfinite(table).all():
+            ids = table[:, 0]
+            if (ids == np.round(ids)).all():
+                every = np.concatenate([*self.node_ids, ids.astype(np.int64)])
+                if np.unique(every).size == every.size:
+                    self.node_ids.append(ids.astype(np.int64))
+                    self.node_lines.append(np.array([n for n, _ in data], dtype=np.int64))
+                    return
+        self._nodes_line_by_line(data)
+
+    def _nodes_line_by_line(self, data: list[tuple[int, str]]) -> None:
+        seen = self._seen(self.node_ids, self.node_lines)
+        block: dict[int, int] = {}
+        for line_no, line in data:
             fields = line.strip().split(",")
             try:
                 node = int(fields[0])
@@ -202,22 +227,44 @@ class _AbaqusScan:
                     f"{len(coords)} coordinates, not 3 (x, y, z){self._truncated(line_no)}; fix "
                     "or export the file again."
                 )
-            if node in self.node_line:
-                raise _duplicate_error(self.shown, "node", node, self.node_line[node], line_no)
+            if node in seen or node in block:
+                first = seen.get(node, block.get(node))
+                raise _duplicate_error(self.shown, "node", node, first, line_no)
             for value in coords:
                 if not math.isfinite(value):
                     raise _bad_coordinate_error(self.shown, node, line_no, value)
-            self.node_line[node] = line_no
+            block[node] = line_no
+        self.node_ids.append(np.fromiter(block, dtype=np.int64, count=len(block)))
+        self.node_lines.append(np.fromiter(block.values(), dtype=np.int64, count=len(block)))
+
+    # ---- *ELEMENT
 
     def _elements(self, start: int, end: int, element_type: str) -> None:
         per_element = _ABAQUS_NODES.get(element_type.upper())
         if per_element is None:
             self.aligned = False  # meshio names the unknown type itself
             return
+        width = per_element + 1
+        data = self._data_lines(start, end)
+        table = _comma_table([line for _, line in data], np.int64, width)
+        if table is not None:
+            every = np.concatenate([*self.cell_ids, table[:, 0]])
+            if (
+                np.unique(every).size == every.size
+                and np.isin(table[:, 1:], _joined(self.node_ids)).all()
+            ):
+                self.cell_ids.append(table[:, 0].copy())
+                self.cell_lines.append(np.array([n for n, _ in data], dtype=np.int64))
+                return
+        self._elements_line_by_line(data, element_type, per_element)
+
+    def _elements_line_by_line(
+        self, data: list[tuple[int, str]], element_type: str, per_element: int
+    ) -> None:
         numbers: list[int] = []
         lines_of: list[int] = []
         rows: list[tuple[int, list[int]]] = []
-        for line_no, line in self._data_lines(start, end):
+        for line_no, line in data:
             try:
                 values = [int(k) for k in line.split(",") if k.strip()]
             except ValueError:
@@ -255,35 +302,57 @@ class _AbaqusScan:
                 "or its TYPE."
             )
         table = np.asarray(numbers, dtype=np.int64).reshape(-1, width)
-        for row, element in enumerate(table[:, 0].tolist()):
-            line_no = lines_of[row * width]
-            if element in self.element_line:
-                raise _duplicate_error(
-                    self.shown, "element", element, self.element_line[element], line_no
-                )
-            self.element_line[element] = line_no
-        known = np.fromiter(self.node_line, dtype=np.int64)
-        missing = ~np.isin(table[:, 1:], known)
+        element_lines = np.asarray(lines_of[::width], dtype=np.int64)
+        seen = self._seen(self.cell_ids, self.cell_lines)
+        for element, line_no in zip(table[:, 0].tolist(), element_lines.tolist(), strict=True):
+            if element in seen:
+                raise _duplicate_error(self.shown, "element", element, seen[element], line_no)
+            seen[element] = line_no
+        missing = ~np.isin(table[:, 1:], _joined(self.node_ids))
         if missing.any():
             row, col = np.argwhere(missing)[0]
             raise _undefined_node_error(
-                self.shown, int(table[row, 0]), lines_of[row * width], int(table[row, 1 + col])
+                self.shown, int(table[row, 0]), int(element_lines[row]), int(table[row, 1 + col])
             )
         self.cell_ids.append(table[:, 0].copy())
+        self.cell_lines.append(element_lines)
+
+    # ---- *NSET
 
     def _node_set(self, start: int, end: int, name: str) -> None:
+        values: list[int] = []
+        lines_of: list[int] = []
         for line_no, line in self._data_lines(start, end):
             try:
-                values = [int(k) for k in line.split(",") if k.strip()]
+                row = [int(k) for k in line.split(",") if k.strip()]
             except ValueError:
                 return  # a set of set names: meshio reads those itself
-            for node in values:
-                if node not in self.node_line:
-                    raise MeshError(
-                        f"node {node} is referenced but not defined: the node set {name} (line "
-                        f"{line_no} of the mesh file {self.shown}) lists it; remove it from the "
-                        "set or add the node."
-                    )
+            values += row
+            lines_of += [line_no] * len(row)
+        missing = np.flatnonzero(~np.isin(np.asarray(values, np.int64), _joined(self.node_ids)))
+        if missing.size:
+            k = int(missing[0])
+            raise MeshError(
+                f"node {values[k]} is referenced but not defined: the node set {name} (line "
+                f"{lines_of[k]} of the mesh file {self.shown}) lists it; remove it from the "
+                "set or add the node."
+            )
+
+
+def _joined(arrays: list[np.ndarray]) -> np.ndarray:
+    return np.concatenate(arrays) if arrays else np.zeros(0, dtype=np.int64)
+
+
+def _comma_table(lines: list[str], dtype, width: int) -> np.ndarray | None:
+    """``lines`` of exactly ``width`` comma-separated numbers as an (n, width) array, or
+    None if any line is otherwise (then the block is read line by line)."""
+    if not lines or any(line.count(",") != width - 1 for line in lines):
+        return None
+    try:  # int() and float() per field, as meshio reads them (an empty field fails)
+        values = np.array(",".join(lines).split(","), dtype=dtype)
+    except ValueError:
+        return None
+    return values.reshape(-1, width) if values.size == width * len(lines) else None
 
 
 def _abaqus_params(head: str) -> dict[str, str]:
@@ -304,34 +373,52 @@ def _scan_gmsh(lines: Sequence[str], shown: str) -> FileNumbers | None:
             "mesh; export it from gmsh (File > Export, .msh) or give its real extension."
         )
     sections: dict[str, tuple[int, int]] = {}
-    i = 0
-    while i < len(lines):
-        line = lines[i].strip()
-        if not line:
-            i += 1
-            continue
-        if not line.startswith("$"):
+    marks = [i for i, line in enumerate(lines) if line.startswith("$")]
+    k, i = 0, 0  # the next mark, the first line after the last section
+    while k < len(marks):
+        outside = next((j for j in range(i, marks[k]) if lines[j].strip()), None)
+        if outside is not None:
             raise MeshError(
-                f"line {i + 1} of the mesh file {shown} ({_cut(line)}) lies outside any "
-                "$Section ... $EndSection block; fix or export the file again."
+                f"line {outside + 1} of the mesh file {shown} ({_cut(lines[outside])}) lies "
+                "outside any $Section ... $EndSection block; fix or export the file again."
             )
-        name = line[1:]
-        try:
-            end = next(j for j in range(i + 1, len(lines)) if lines[j].strip() == f"$End{name}")
-        except StopIteration:
+        start, name = marks[k], lines[marks[k]].strip()[1:]
+        closing = f"$End{name}"
+        k = next((m for m in range(k + 1, len(marks)) if lines[marks[m]].strip() == closing), None)
+        if k is None:
             raise MeshError(
                 f"the mesh file {shown} is truncated at line {len(lines)}: the ${name} "
-                f"section of line {i + 1} has no $End{name}; export the mesh again."
-            ) from None
-        sections.setdefault(name, (i + 1, end))
-        i = end + 1
+                f"section of line {start + 1} has no $End{name}; export the mesh again."
+            )
+        sections.setdefault(name, (start + 1, marks[k]))
+        i, k = marks[k] + 1, k + 1
+    trailing = next((j for j in range(i, len(lines)) if lines[j].strip()), None)
+    if trailing is not None:
+        raise MeshError(
+            f"line {trailing + 1} of the mesh file {shown} ({_cut(lines[trailing])}) lies "
+            "outside any $Section ... $EndSection block; fix or export the file again."
+        )
     version = lines[1].split()[0] if len(lines) > 1 and lines[1].split() else "?"
     if not version.startswith("4") or "Nodes" not in sections or "Elements" not in sections:
         return None  # msh 2.2 and files without nodes: meshio's reading decides
     reader = _GmshBlocks(lines, shown)
-    node_ids, node_line = reader.nodes(*sections["Nodes"])
-    cell_ids = reader.elements(*sections["Elements"], node_line)
+    node_ids = reader.fast_nodes(*sections["Nodes"])
+    if node_ids is None:
+        node_ids = reader.nodes(*sections["Nodes"])  # raises, naming the line
+    cell_ids = reader.fast_elements(*sections["Elements"], node_ids)
+    if cell_ids is None:
+        cell_ids = reader.elements(*sections["Elements"], node_ids)
     return FileNumbers(cell_ids, node_ids)
+
+
+def _array(lines: Sequence[str], dtype) -> np.ndarray | None:
+    """All numbers of ``lines`` (whitespace-separated), or None if one is not a number."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy warns (and stops) at text that is no number
+        try:
+            return np.fromstring(" ".join(lines), dtype=dtype, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
 
 
 class _GmshBlocks:
@@ -359,7 +446,70 @@ class _GmshBlocks:
             )
         return values
 
-    def nodes(self, first: int, end: int) -> tuple[np.ndarray, dict[int, int]]:
+    def _header(self, index: int) -> list[int] | None:
+        values = _array([self.lines[index]], np.int64) if index < self.end else None
+        return None if values is None or values.size != 4 else values.tolist()
+
+    def _at_end(self, at: int) -> bool:
+        return all(not line.strip() for line in self.lines[at : self.end])
+
+    def fast_nodes(self, first: int, end: int) -> np.ndarray | None:
+        """The node tags in file order, or None if anything is off (then :meth:`nodes`)."""
+        self.section, self.end = "$Nodes", end
+        header = self._header(first)
+        if header is None:
+            return None
+        at, tags = first + 1, []
+        for _ in range(header[0]):
+            block = self._header(at)
+            if block is None or at + 1 + 2 * block[3] > end:
+                return None
+            n = block[3]
+            block_tags = _array(self.lines[at + 1 : at + 1 + n], np.int64)
+            coords = _array(self.lines[at + 1 + n : at + 1 + 2 * n], float)
+            if block_tags is None or block_tags.size != n or coords is None:
+                return None
+            if n and (coords.size % n or coords.size // n < 3):
+                return None
+            if not np.isfinite(coords).all():
+                return None
+            tags.append(block_tags)
+            at += 1 + 2 * n
+        node_ids = np.concatenate(tags) if tags else np.zeros(0, np.int64)
+        if not self._at_end(at) or np.unique(node_ids).size != node_ids.size:
+            return None
+        return node_ids
+
+    def fast_elements(self, first: int, end: int, node_ids: np.ndarray) -> list | None:
+        """The element tags per block, or None if anything is off (then :meth:`elements`)."""
+        self.section, self.end = "$Elements", end
+        header = self._header(first)
+        if header is None:
+            return None
+        at, cell_ids = first + 1, []
+        for _ in range(header[0]):
+            block = self._header(at)
+            if block is None or block[2] not in _GMSH_NODES or at + 1 + block[3] > end:
+                return None
+            n, width = block[3], _GMSH_NODES[block[2]] + 1
+            rows = self.lines[at + 1 : at + 1 + n]
+            table = _array(rows, np.int64)
+            if table is None or table.size != n * width:
+                return None
+            if n and len(rows[0].split()) != width:
+                return None
+            table = table.reshape(n, width)
+            if not np.isin(table[:, 1:], node_ids).all():
+                return None
+            cell_ids.append(table[:, 0])
+            at += 1 + n
+        every = np.concatenate(cell_ids) if cell_ids else np.zeros(0, np.int64)
+        if not self._at_end(at) or np.unique(every).size != every.size:
+            return None
+        return cell_ids
+
+    def nodes(self, first: int, end: int) -> np.ndarray:
+        """Line by line: raises MeshError naming the first line that is off."""
         self.section, self.end = "$Nodes", end
         n_blocks = self._numbers(first, int, "the node header (4 numbers)", 4)[0]
         at = first + 1
@@ -383,15 +533,16 @@ class _GmshBlocks:
             at += 1 + 2 * n
             del parametric
         self._expect_end(at)
-        return np.asarray(tags, dtype=np.int64), node_line
+        return np.asarray(tags, dtype=np.int64)
 
-    def elements(self, first: int, end: int, node_line: dict[int, int]) -> list[np.ndarray]:
+    def elements(self, first: int, end: int, node_ids: np.ndarray) -> list[np.ndarray]:
+        """Line by line: raises MeshError naming the first line that is off."""
         self.section, self.end = "$Elements", end
         n_blocks = self._numbers(first, int, "the element header (4 numbers)", 4)[0]
         at = first + 1
         cell_ids: list[np.ndarray] = []
         element_line: dict[int, int] = {}
-        known = np.fromiter(node_line, dtype=np.int64)
+        known = node_ids
         for _ in range(n_blocks):
             _, _, gmsh_type, n = self._numbers(at, int, "an element block header (4 numbers)", 4)
             width = _GMSH_NODES.get(gmsh_type)
