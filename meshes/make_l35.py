@@ -30,7 +30,8 @@ from pathlib import Path
 
 import gmsh
 import meshio
-import numpy as np
+
+from fem.mesh.read import read_mesh
 
 HERE = Path(__file__).resolve().parent
 
@@ -144,44 +145,19 @@ def make_tet(out: Path, strip_size: float = 1.0, base_size: float = 2.5) -> Path
     return path
 
 
-def msh_to_inp(msh: Path, inp: Path) -> Path:
+def msh_to_inp(msh: Path, inp: Path, element: str = "hex20") -> Path:
     """Write the volume cells of ``msh`` as Abaqus, physical groups as NSET/ELSET.
 
-    Surface groups become node sets (their facets' nodes), volume groups element sets.
+    The mesh is read as jerkfem reads it (:func:`fem.mesh.read.read_mesh`): surface
+    groups become node sets (their facets' nodes), volume groups element sets, and only
+    the nodes the volume cells use are kept.
     """
-    m = meshio.read(msh, file_format="gmsh")
-    vol = [i for i, b in enumerate(m.cells) if b.dim == 3]
-    if len(vol) == 0:
-        raise RuntimeError(f"{msh} has no volume cells")
-    cell_type = m.cells[vol[0]].type
-    cells = np.vstack([m.cells[i].data for i in vol])
-    offsets = np.cumsum([0] + [len(m.cells[i].data) for i in vol])
-    point_sets: dict[str, np.ndarray] = {}
-    cell_sets: dict[str, list[np.ndarray]] = {}
-    for name, per_block in m.cell_sets.items():
-        if name.startswith("gmsh:"):
-            continue
-        vol_ids = [
-            int(offsets[k]) + np.asarray(per_block[i], dtype=np.int64) for k, i in enumerate(vol)
-            if per_block[i] is not None and len(per_block[i])
-        ]  # fmt: skip
-        low = [
-            m.cells[b].data[np.asarray(idx, dtype=np.int64)].ravel()
-            for b, idx in enumerate(per_block)
-            if idx is not None and len(idx) and m.cells[b].dim < 3
-        ]
-        if vol_ids:
-            cell_sets[name] = [np.concatenate(vol_ids)]
-        if low:
-            point_sets[name] = np.unique(np.concatenate(low))
-    used = np.unique(cells)
-    new = np.full(len(m.points), -1, dtype=np.int64)
-    new[used] = np.arange(used.size)
+    mesh = read_mesh(msh, element)  # coordinates stay in mm
     out = meshio.Mesh(
-        m.points[used],
-        [(cell_type, new[cells])],
-        point_sets={k: new[v] for k, v in point_sets.items()},
-        cell_sets=cell_sets,
+        mesh.points,
+        [(mesh.cell_type, mesh.cells)],
+        point_sets=mesh.node_sets,
+        cell_sets={name: [cells] for name, cells in mesh.cell_sets.items()},
     )
     meshio.write(inp, out, file_format="abaqus", float_fmt=".10g")
     # meshio names 20-node bricks C3D20RH (reduced, hybrid); write the plain element
@@ -189,7 +165,7 @@ def msh_to_inp(msh: Path, inp: Path) -> Path:
     text = inp.read_text()
     head, sep, rest = text.partition("*ELEMENT, TYPE=")
     rest = rest.split("\n", 1)[1]
-    inp.write_text(f"{head}{sep}{abaqus_type[cell_type]}\n{rest}")
+    inp.write_text(f"{head}{sep}{abaqus_type[mesh.cell_type]}\n{rest}")
     return inp
 
 

@@ -393,6 +393,9 @@ def test_make_l35_script_rebuilds_the_shipped_hex_meshes(tmp_path: Path) -> None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert module.main(["--hex", "--out", str(tmp_path)]) == 0
+    # the .inp is written from the .msh as jerkfem reads it: the shipped file, byte for byte
+    module.msh_to_inp(MESHES / "l35-hex20.msh", tmp_path / "again.inp")
+    assert (tmp_path / "again.inp").read_bytes() == (MESHES / "l35-hex20.inp").read_bytes()
     for name in ("l35-hex20.msh", "l35-hex20.inp"):
         new = read_mesh(tmp_path / name, "hex20", scale=1e-3)
         old = read_mesh(MESHES / name, "hex20", scale=1e-3)

@@ -275,15 +275,25 @@ def _hex8_inp(tmp_path: Path) -> Path:
 
 
 @pytest.mark.filterwarnings("error::RuntimeWarning")
+@pytest.mark.parametrize("collapse", ["flat", "point", "line"])
 @pytest.mark.parametrize("element", ["hex8", "hex8i"])
-def test_a_flat_cell_is_refused_before_any_element_kernel(tmp_path, element) -> None:
+def test_a_degenerate_cell_is_refused_before_any_element_kernel(
+    tmp_path, element, collapse
+) -> None:
+    """On main, a cell collapsed to a point or a line made the hex8i kernel fail inside
+    numba (SystemError); the det J check runs before every kernel now."""
     steel = IsotropicMaterial(195e9, 0.27, 7969.0)
     good = read_mesh(_hex8_inp(tmp_path), element, scale=1e-3)
     assert good.cell_ids is not None and good.cell_ids[:3].tolist() == [1, 2, 3]
     K, _ = assemble(good, element, [steel])
     assert K.nnz > 0
     cells = good.cells.copy()
-    cells[2, 4:] = cells[2, :4]  # element 3: its top face on its bottom face, zero volume
+    corners = cells[2].copy()  # element 3
+    cells[2] = {
+        "flat": [*corners[:4], *corners[:4]],  # its top face on its bottom face
+        "point": [corners[0]] * 8,
+        "line": [corners[0], corners[1], corners[1], corners[0]] * 2,
+    }[collapse]
     flat = Mesh(points=good.points, cells=cells, cell_type=good.cell_type, cell_ids=good.cell_ids)
     with pytest.raises(MeshError, match=r"1 cell\(s\) have a non-positive Jacobian.*element 3 of"):
         assemble(flat, element, [steel])
@@ -356,3 +366,25 @@ def test_cell_ids_are_the_files_element_numbers() -> None:
     first = _first_element("msh", lines)
     assert msh.cell_ids[0] == int(lines[first].split()[0]) == 821
     assert np.unique(msh.cell_ids).size == msh.n_cells
+
+
+def test_abaqus_elements_continued_on_a_second_line_read_the_same(tmp_path) -> None:
+    """Abaqus writes at most 16 numbers a line: C3D20 elements continue on the next."""
+    lines = _inp_lines()
+    first = lines.index("*ELEMENT, TYPE=C3D20") + 1
+    end = next(i for i in range(first, len(lines)) if lines[i].startswith("*"))
+    split = []
+    for line in lines[first:end]:
+        fields = line.split(",")
+        split += [",".join(fields[:16]) + ",", ",".join(fields[16:])]
+    path = tmp_path / "continued.inp"
+    path.write_text("\n".join([*lines[:first], *split, *lines[end:]]) + "\n")
+    continued = read_mesh(path, "hex20", scale=1e-3)
+    shipped = read_mesh(MESHES / "l35-hex20.inp", "hex20", scale=1e-3)
+    assert np.array_equal(continued.cells, shipped.cells)
+    assert np.array_equal(continued.cell_ids, shipped.cell_ids)
+    lines_of_element_3 = split[4:6]
+    split[5] = lines_of_element_3[1].replace(split[5].split(",")[-1], "99999")
+    path.write_text("\n".join([*lines[:first], *split, *lines[end:]]) + "\n")
+    with pytest.raises(MeshError, match=rf"node 99999 .* element 3 \(line {first + 5}"):
+        read_mesh(path, "hex20", scale=1e-3)
