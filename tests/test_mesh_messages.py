@@ -388,3 +388,27 @@ def test_abaqus_elements_continued_on_a_second_line_read_the_same(tmp_path) -> N
     path.write_text("\n".join([*lines[:first], *split, *lines[end:]]) + "\n")
     with pytest.raises(MeshError, match=rf"node 99999 .* element 3 \(line {first + 5}"):
         read_mesh(path, "hex20", scale=1e-3)
+
+
+@pytest.mark.parametrize("cell_type", ["hexahedron", "hexahedron20"])
+def test_degenerate_cells_agrees_with_numpy_determinants(cell_type) -> None:
+    from fem.elements import hex8, hex20
+    from fem.elements.quadrature import gauss_legendre_hex
+    from fem.mesh.quality import degenerate_cells
+    from fem.mesh.structured import box_mesh
+
+    module = hex20 if cell_type == "hexahedron20" else hex8
+    grid = box_mesh(1.0, 1.0, 1.0, 5, 5, 5, cell_type)
+    points = grid.points + np.random.default_rng(3).normal(scale=0.01, size=grid.points.shape)
+    cells = grid.cells.copy()
+    mirror = MIRROR["inp"] if cell_type == "hexahedron20" else [4, 5, 6, 7, 0, 1, 2, 3]
+    cells[[3, 50, 51]] = cells[[3, 50, 51]][:, mirror]  # three inverted cells
+    cells[90, 4:8] = cells[90, :4]  # and a flat one (hex8; a collapsed one for hex20)
+    mesh = Mesh(points=points, cells=cells, cell_type=cell_type)
+    xi, _ = gauss_legendre_hex(3)
+    _, dn = module.shape_functions(xi)
+    jac = np.einsum("qin,enj->eqij", dn, points[mesh.cells])
+    expected = np.flatnonzero(np.linalg.det(jac).min(axis=1) <= 1e-12)
+    found = degenerate_cells(mesh, dn, chunk=7)  # several chunks
+    assert expected.tolist() == [3, 50, 51, 90]
+    assert np.array_equal(found, expected)
