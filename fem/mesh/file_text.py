@@ -21,7 +21,7 @@ import numpy as np
 
 from fem.errors import MeshError
 
-__all__ = ["FileNumbers", "scan_file"]
+__all__ = ["FileNumbers", "NotThisFormat", "scan_file"]
 
 #: nodes per element of the Abaqus element types meshio reads
 _ABAQUS_NODES: dict[str, int] = {
@@ -44,6 +44,11 @@ _GMSH_NODES: dict[int, int] = {
     1: 2, 2: 3, 3: 4, 4: 4, 5: 8, 6: 6, 7: 5, 8: 3, 9: 6, 10: 9,
     11: 10, 12: 27, 13: 18, 14: 14, 15: 1, 16: 8, 17: 20, 18: 15, 19: 13,
 }  # fmt: skip
+
+
+class NotThisFormat(MeshError):
+    """The file does not start as the format says (another format with the same
+    extension may still read it: ``.msh`` is gmsh or ANSYS)."""
 
 
 @dataclass(frozen=True)
@@ -368,7 +373,7 @@ def _abaqus_params(head: str) -> dict[str, str]:
 
 def _scan_gmsh(lines: Sequence[str], shown: str) -> FileNumbers | None:
     if not lines or lines[0].strip() != "$MeshFormat":
-        raise MeshError(
+        raise NotThisFormat(
             f"the mesh file {shown} does not start with $MeshFormat, so it is not a gmsh "
             "mesh; export it from gmsh (File > Export, .msh) or give its real extension."
         )

@@ -43,7 +43,7 @@ import numpy as np
 
 from fem.elements import hex20, tet10
 from fem.errors import MeshError
-from fem.mesh.file_text import FileNumbers, scan_file
+from fem.mesh.file_text import FileNumbers, NotThisFormat, scan_file
 from fem.mesh.quality import name_cells
 from fem.mesh.types import Mesh
 
@@ -118,7 +118,16 @@ def read_mesh(path: str | os.PathLike, element: str, scale: float = 1.0) -> Mesh
     if path.is_dir():
         raise MeshError(f"cannot read the mesh file {shown} (it is a directory); give a file path.")
     formats = _formats(path, shown)
-    numbers = scan_file(path, formats[0], shown)
+    try:
+        numbers = scan_file(path, formats[0], shown)
+    except NotThisFormat as not_first:
+        if len(formats) == 1:
+            raise
+        try:  # e.g. an ANSYS .msh: the extension's other readers decide
+            raw = _read_meshio(path, formats[1:], shown)
+        except MeshError:
+            raise not_first from None
+        return mesh_from_meshio(raw, element, scale=scale, source=str(path))
     raw = _read_meshio(path, formats, shown)
     return mesh_from_meshio(raw, element, scale=scale, source=str(path), numbers=numbers)
 
