@@ -412,3 +412,54 @@ def test_degenerate_cells_agrees_with_numpy_determinants(cell_type) -> None:
     found = degenerate_cells(mesh, dn, chunk=7)  # several chunks
     assert expected.tolist() == [3, 50, 51, 90]
     assert np.array_equal(found, expected)
+
+
+def _msh_lines() -> list[str]:
+    return (MESHES / "l35-hex20.msh").read_text().splitlines()
+
+
+def _edited_msh(edit: Callable[[list[str]], None]) -> str:
+    lines = _msh_lines()
+    edit(lines)
+    return "\n".join(lines) + "\n"
+
+
+def _set(index_of: Callable[[list[str]], int], text: str) -> Callable[[list[str]], None]:
+    def edit(lines: list[str]) -> None:
+        lines[index_of(lines)] = text
+
+    return edit
+
+
+def _nodes_header(lines: list[str]) -> int:
+    return lines.index("$Nodes") + 1
+
+
+def _first_coordinates(lines: list[str]) -> int:
+    return _first_node("msh", lines)
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+@pytest.mark.parametrize(
+    ("edit", "fragments"),
+    [
+        (_set(_nodes_header, "63 10674 1 10674"),
+         ["the $Nodes header (line 79", "says 10674 nodes, but its blocks hold 10673"]),
+        (_set(_first_coordinates, "0 -10"),
+         ["line 82", "should hold the coordinates x y z of node 1 but holds '0 -10'"]),
+        (lambda lines: lines.insert(lines.index("$EndNodes"), "1 2 3"),
+         ["('1 2 3') follows the last block of the $Nodes section"]),
+        (lambda lines: lines.insert(lines.index("$EndElements") + 1, "stray text"),
+         ["('stray text') lies outside any $Section"]),
+        (_set(lambda lines: 0, "$MeshFormt"), ["does not start with $MeshFormat"]),
+    ],
+)  # fmt: skip
+def test_more_broken_gmsh_files(tmp_path, edit, fragments) -> None:
+    path = tmp_path / "broken.msh"
+    path.write_text(_edited_msh(edit))
+    with pytest.raises(MeshError) as info:
+        read_mesh(path, "hex20", scale=1e-3)
+    message = str(info.value)
+    assert "broken.msh" in message and "\n" not in message
+    for fragment in fragments:
+        assert fragment in message, (fragment, message)

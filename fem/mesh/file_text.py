@@ -416,6 +416,12 @@ def _scan_gmsh(lines: Sequence[str], shown: str) -> FileNumbers | None:
     return FileNumbers(cell_ids, node_ids)
 
 
+def _header_fits(header: list[int], tags: np.ndarray) -> bool:
+    """A msh 4 section header (blocks, count, min tag, max tag) counts its tags (the tag
+    range is not compared: gmsh may give the model's range for a partial save)."""
+    return header[1] == tags.size
+
+
 def _array(lines: Sequence[str], dtype) -> np.ndarray | None:
     """All numbers of ``lines`` (whitespace-separated), or None if one is not a number."""
     with warnings.catch_warnings():
@@ -433,7 +439,9 @@ class _GmshBlocks:
         self.lines = lines
         self.shown = shown
 
-    def _numbers(self, index: int, convert, what: str, count: int | None = None) -> list:
+    def _numbers(
+        self, index: int, convert, what: str, count: int | None = None, at_least: int = 1
+    ) -> list:
         if index >= self.end:
             raise MeshError(
                 f"the {self.section} section of the mesh file {self.shown} ends at line "
@@ -444,7 +452,7 @@ class _GmshBlocks:
             values = [convert(v) for v in line.split()]
         except ValueError:
             values = None
-        if values is None or (count is not None and len(values) != count):
+        if values is None or len(values) < at_least or (count is not None and len(values) != count):
             raise MeshError(
                 f"line {index + 1} of the mesh file {self.shown} should hold {what} but holds "
                 f"{_cut(line)}: a line is missing, extra or damaged; export the mesh again."
@@ -483,6 +491,8 @@ class _GmshBlocks:
         node_ids = np.concatenate(tags) if tags else np.zeros(0, np.int64)
         if not self._at_end(at) or np.unique(node_ids).size != node_ids.size:
             return None
+        if not _header_fits(header, node_ids):
+            return None
         return node_ids
 
     def fast_elements(self, first: int, end: int, node_ids: np.ndarray) -> list | None:
@@ -511,23 +521,25 @@ class _GmshBlocks:
         every = np.concatenate(cell_ids) if cell_ids else np.zeros(0, np.int64)
         if not self._at_end(at) or np.unique(every).size != every.size:
             return None
+        if not _header_fits(header, every):
+            return None
         return cell_ids
 
     def nodes(self, first: int, end: int) -> np.ndarray:
         """Line by line: raises MeshError naming the first line that is off."""
         self.section, self.end = "$Nodes", end
-        n_blocks = self._numbers(first, int, "the node header (4 numbers)", 4)[0]
+        header = self._numbers(first, int, "the node header (4 numbers)", 4)
+        n_blocks = header[0]
         at = first + 1
         tags: list[int] = []
         node_line: dict[int, int] = {}
         for _ in range(n_blocks):
-            _, _, parametric, n = self._numbers(at, int, "a node block header (4 numbers)", 4)
+            n = self._numbers(at, int, "a node block header (4 numbers)", 4)[3]
             block = [self._numbers(at + 1 + k, int, "a node tag", 1)[0] for k in range(n)]
             for k, tag in enumerate(block):
                 line_no = at + n + 2 + k
-                coords = self._numbers(at + n + 1 + k, float, f"the coordinates of node {tag}")
-                if len(coords) < 3:
-                    self._numbers(at + n + 1 + k, float, f"the coordinates of node {tag}", 3)
+                what = f"the coordinates x y z of node {tag}"
+                coords = self._numbers(at + n + 1 + k, float, what, at_least=3)
                 for value in coords[:3]:
                     if not math.isfinite(value):
                         raise _bad_coordinate_error(self.shown, tag, line_no, value)
@@ -536,14 +548,15 @@ class _GmshBlocks:
                 node_line[tag] = at + 2 + k
             tags += block
             at += 1 + 2 * n
-            del parametric
         self._expect_end(at)
+        self._expect_header(first, header, np.asarray(tags, dtype=np.int64), "nodes")
         return np.asarray(tags, dtype=np.int64)
 
     def elements(self, first: int, end: int, node_ids: np.ndarray) -> list[np.ndarray]:
         """Line by line: raises MeshError naming the first line that is off."""
         self.section, self.end = "$Elements", end
-        n_blocks = self._numbers(first, int, "the element header (4 numbers)", 4)[0]
+        header = self._numbers(first, int, "the element header (4 numbers)", 4)
+        n_blocks = header[0]
         at = first + 1
         cell_ids: list[np.ndarray] = []
         element_line: dict[int, int] = {}
@@ -578,7 +591,16 @@ class _GmshBlocks:
             cell_ids.append(table[:, 0].copy())
             at += 1 + n
         self._expect_end(at)
+        self._expect_header(first, header, np.concatenate(cell_ids or [[]]), "elements")
         return cell_ids
+
+    def _expect_header(self, first: int, header: list[int], tags: np.ndarray, what: str) -> None:
+        if not _header_fits(header, tags):
+            raise MeshError(
+                f"the {self.section} header (line {first + 1} of the mesh file {self.shown}) "
+                f"says {header[1]} {what}, but its blocks hold {tags.size}; export the mesh "
+                "again."
+            )
 
     def _expect_end(self, at: int) -> None:
         while at < self.end and not self.lines[at].strip():
