@@ -173,7 +173,7 @@ def _corrupt(kind: str, corruption: str) -> tuple[bytes, list[str]]:
         return _text(lines), ["non-positive Jacobian", f"element {element} of the file"]
     if corruption == "huge coordinates":
         lines, i = _edit_node(kind, lines, "1e30")
-        return _text(lines), ["coordinate 1e+30", "mesh.unit"]
+        return _text(lines), ["coordinate 1e+30", f"(line {i + 1} of the mesh file", "mesh.unit"]
     if corruption == "NaN coordinates":
         lines, i = _edit_node(kind, lines, "nan")
         return _text(lines), ["coordinate nan", f"line {i + 1}"]
@@ -463,3 +463,18 @@ def test_more_broken_gmsh_files(tmp_path, edit, fragments) -> None:
     assert "broken.msh" in message and "\n" not in message
     for fragment in fragments:
         assert fragment in message, (fragment, message)
+
+
+def test_a_vtu_file_names_nodes_and_cells_by_index(tmp_path) -> None:
+    import meshio
+
+    shipped = read_mesh(MESHES / "l35-hex20.msh", "hex20")
+    points = shipped.points.copy()
+    path = tmp_path / "broken.vtu"
+    meshio.write(path, meshio.Mesh(points, [("hexahedron20", shipped.cells)]))
+    mesh = read_mesh(path, "hex20", scale=1e-3)
+    assert mesh.cell_ids is None and mesh.n_cells == shipped.n_cells
+    points[7, 2] = np.inf
+    meshio.write(path, meshio.Mesh(points, [("hexahedron20", shipped.cells)]))
+    with pytest.raises(MeshError, match=r"the node of index 7 in '.*broken.vtu' has the coord"):
+        read_mesh(path, "hex20", scale=1e-3)

@@ -53,11 +53,12 @@ class NotThisFormat(MeshError):
 
 @dataclass(frozen=True)
 class FileNumbers:
-    """The file's own numbers: element ids per cell block (meshio's block order) and
-    node ids in meshio's point order."""
+    """The file's own numbers: element ids per cell block (meshio's block order), node
+    ids in meshio's point order and the line holding each node's coordinates."""
 
     cell_ids: list[np.ndarray]
     node_ids: np.ndarray
+    node_lines: np.ndarray
 
 
 def scan_file(path: Path, file_format: str, shown: str) -> FileNumbers | None:
@@ -182,7 +183,7 @@ class _AbaqusScan:
             )
         if not self.aligned:
             return None
-        return FileNumbers(self.cell_ids, _joined(self.node_ids))
+        return FileNumbers(self.cell_ids, _joined(self.node_ids), _joined(self.node_lines))
 
     def _data_lines(self, start: int, end: int) -> list[tuple[int, str]]:
         return [
@@ -407,13 +408,14 @@ def _scan_gmsh(lines: Sequence[str], shown: str) -> FileNumbers | None:
     if not version.startswith("4") or "Nodes" not in sections or "Elements" not in sections:
         return None  # msh 2.2 and files without nodes: meshio's reading decides
     reader = _GmshBlocks(lines, shown)
-    node_ids = reader.fast_nodes(*sections["Nodes"])
-    if node_ids is None:
-        node_ids = reader.nodes(*sections["Nodes"])  # raises, naming the line
+    nodes = reader.fast_nodes(*sections["Nodes"])
+    if nodes is None:
+        nodes = reader.nodes(*sections["Nodes"])  # raises, naming the line
+    node_ids, node_lines = nodes
     cell_ids = reader.fast_elements(*sections["Elements"], node_ids)
     if cell_ids is None:
         cell_ids = reader.elements(*sections["Elements"], node_ids)
-    return FileNumbers(cell_ids, node_ids)
+    return FileNumbers(cell_ids, node_ids, node_lines)
 
 
 def _header_fits(header: list[int], tags: np.ndarray) -> bool:
@@ -466,13 +468,14 @@ class _GmshBlocks:
     def _at_end(self, at: int) -> bool:
         return all(not line.strip() for line in self.lines[at : self.end])
 
-    def fast_nodes(self, first: int, end: int) -> np.ndarray | None:
-        """The node tags in file order, or None if anything is off (then :meth:`nodes`)."""
+    def fast_nodes(self, first: int, end: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """The node tags in file order and their coordinate lines, or None if anything is
+        off (then :meth:`nodes`)."""
         self.section, self.end = "$Nodes", end
         header = self._header(first)
         if header is None:
             return None
-        at, tags = first + 1, []
+        at, tags, lines = first + 1, [], []
         for _ in range(header[0]):
             block = self._header(at)
             if block is None or at + 1 + 2 * block[3] > end:
@@ -487,13 +490,14 @@ class _GmshBlocks:
             if not np.isfinite(coords).all():
                 return None
             tags.append(block_tags)
+            lines.append(np.arange(at + n + 2, at + 2 * n + 2, dtype=np.int64))
             at += 1 + 2 * n
-        node_ids = np.concatenate(tags) if tags else np.zeros(0, np.int64)
+        node_ids = _joined(tags)
         if not self._at_end(at) or np.unique(node_ids).size != node_ids.size:
             return None
         if not _header_fits(header, node_ids):
             return None
-        return node_ids
+        return node_ids, _joined(lines)
 
     def fast_elements(self, first: int, end: int, node_ids: np.ndarray) -> list | None:
         """The element tags per block, or None if anything is off (then :meth:`elements`)."""
@@ -525,13 +529,14 @@ class _GmshBlocks:
             return None
         return cell_ids
 
-    def nodes(self, first: int, end: int) -> np.ndarray:
+    def nodes(self, first: int, end: int) -> tuple[np.ndarray, np.ndarray]:
         """Line by line: raises MeshError naming the first line that is off."""
         self.section, self.end = "$Nodes", end
         header = self._numbers(first, int, "the node header (4 numbers)", 4)
         n_blocks = header[0]
         at = first + 1
         tags: list[int] = []
+        lines: list[int] = []
         node_line: dict[int, int] = {}
         for _ in range(n_blocks):
             n = self._numbers(at, int, "a node block header (4 numbers)", 4)[3]
@@ -547,10 +552,11 @@ class _GmshBlocks:
                     raise _duplicate_error(self.shown, "node", tag, node_line[tag], at + 2 + k)
                 node_line[tag] = at + 2 + k
             tags += block
+            lines += range(at + n + 2, at + 2 * n + 2)
             at += 1 + 2 * n
         self._expect_end(at)
         self._expect_header(first, header, np.asarray(tags, dtype=np.int64), "nodes")
-        return np.asarray(tags, dtype=np.int64)
+        return np.asarray(tags, dtype=np.int64), np.asarray(lines, dtype=np.int64)
 
     def elements(self, first: int, end: int, node_ids: np.ndarray) -> list[np.ndarray]:
         """Line by line: raises MeshError naming the first line that is off."""

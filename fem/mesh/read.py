@@ -225,8 +225,7 @@ def mesh_from_meshio(
         raise MeshError(f"{shown} has points of shape {points.shape}; expected (n, 3).")
     if points.shape[1] == 2:
         points = np.column_stack([points, np.zeros(len(points))])
-    node_ids = _aligned_node_ids(numbers, len(points))
-    _check_coordinates(points, float(scale), node_ids, shown)
+    _check_coordinates(points, float(scale), _aligned_nodes(numbers, len(points)), shown)
     points = points * float(scale)
 
     block_ids = [i for i, b in enumerate(raw.cells) if b.type == want]
@@ -292,14 +291,12 @@ def _aligned_cell_ids(numbers: FileNumbers | None, raw, block_ids: list[int]) ->
     return np.concatenate([numbers.cell_ids[i] for i in block_ids]).astype(np.int64)
 
 
-def _aligned_node_ids(numbers: FileNumbers | None, n_points: int) -> np.ndarray | None:
-    if numbers is None or numbers.node_ids.size != n_points:
-        return None
-    return numbers.node_ids
+def _aligned_nodes(numbers: FileNumbers | None, n_points: int) -> FileNumbers | None:
+    return numbers if numbers is not None and numbers.node_ids.size == n_points else None
 
 
 def _check_coordinates(
-    points: np.ndarray, scale: float, node_ids: np.ndarray | None, shown: str
+    points: np.ndarray, scale: float, numbers: FileNumbers | None, shown: str
 ) -> None:
     """Finite coordinates within MAX_COORDINATE_M of the origin (in metres)."""
     with np.errstate(over="ignore", invalid="ignore"):
@@ -310,15 +307,17 @@ def _check_coordinates(
     if not bad.size:
         return
     k = int(bad[0])
-    node = f"node {node_ids[k]}" if node_ids is not None else f"the node of index {k}"
+    node = (
+        f"node {numbers.node_ids[k]} (line {numbers.node_lines[k]} of the mesh file {shown})"
+        if numbers is not None
+        else f"the node of index {k} in {shown}"
+    )
     value = points[k][np.argmax(~np.isfinite(points[k]) | (metres[k] > MAX_COORDINATE_M))]
     if not finite[k]:
-        raise MeshError(
-            f"{node} of {shown} has the coordinate {value}; give every node finite coordinates."
-        )
+        raise MeshError(f"{node} has the coordinate {value}; give every node finite coordinates.")
     raise MeshError(
-        f"{node} of {shown} has the coordinate {value:g}, more than {MAX_COORDINATE_M:g} m from "
-        f"the origin with mesh.unit {scale:g} m; check the file's numbers and mesh.unit."
+        f"{node} has the coordinate {value:g}, more than {MAX_COORDINATE_M:g} m from the origin "
+        f"with mesh.unit {scale:g} m; check the file's numbers and mesh.unit."
     )
 
 
