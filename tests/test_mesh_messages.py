@@ -343,7 +343,8 @@ def _nset_with_undefined_node() -> str:
                                                   "line 2000", "truncated"]),
         (_nset_with_undefined_node(), ["node 99999 is referenced but not defined",
                                        "the node set TOP (line 12753"]),
-        ("*HEADING\n\n  \n", ["holds no volume cells"]),
+        ("*HEADING\n\n  \n", ["has no *NODE block", "not an Abaqus input file"]),
+        ((MESHES / "l35-hex20.msh").read_text(), ["has no *NODE block"]),
         ("\n\n   \n", ["is empty"]),
     ],
 )  # fmt: skip

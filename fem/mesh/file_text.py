@@ -163,7 +163,7 @@ class _AbaqusScan:
             for i, line in enumerate(self.lines)
             if line.startswith("*") and not line.startswith("**")
         ]
-        bounds = list(zip(keyword_at, [*keyword_at[1:], len(self.lines)], strict=True))
+        bounds = list(zip(keyword_at, [*keyword_at[1:], len(self.lines)], strict=False))
         for start, end in bounds:
             head = self.lines[start]
             keyword = head.partition(",")[0].strip().lstrip("*").strip().upper()
@@ -176,6 +176,12 @@ class _AbaqusScan:
                 self._node_set(start, end, params.get("NSET", "?"))
             elif keyword == "INCLUDE":
                 self.aligned = False  # meshio merges the included file's blocks
+        if not self.node_ids and self.aligned:
+            raise MeshError(
+                f"the mesh file {self.shown} has no *NODE block, so it is not an Abaqus input "
+                "file with a mesh; export the mesh as Abaqus .inp (an orphan mesh), or give "
+                "the file its real extension."
+            )
         if self.node_ids and not self.cell_ids and self.aligned:
             raise MeshError(
                 f"the mesh file {self.shown} defines nodes but no *ELEMENT block (it ends at "
