@@ -19,7 +19,7 @@ so that
   that first call, which in a fresh process costs compilation when the on-disk cache
   (``cache=True``) is cold and only cache loading when it is warm.
 
-Meshes are near-cubic boxes of 1 mm cubes from ``fem.mesh.structured.box_mesh``. The
+Meshes are near-cubic boxes of 1 mm cubes from ``fem.mesh.grid.box_mesh``. The
 peer is scikit-fem with ``linear_elasticity(*lame_parameters(E, nu))`` and a vector
 mass form on a ``MeshHex`` built from our points and cells (node order permuted from
 VTK to scikit-fem's), with the same Gauss rules as jerkfem (2x2x2 for hex8, 3x3x3 for
@@ -145,7 +145,7 @@ def material():
 
 def box(element: str, dims: tuple[int, int, int]):
     """Box mesh of ``dims`` cubes of ``CELL_SIZE`` with cells for ``element``."""
-    from fem.mesh.structured import box_mesh
+    from fem.mesh.grid import box_mesh
 
     nx, ny, nz = dims
     return box_mesh(

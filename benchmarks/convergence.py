@@ -68,7 +68,7 @@ QUICK = {
 def main(argv: list[str] | None = None) -> int:
     from fem.case import load_case, parse_case
     from fem.commands.common import echo
-    from fem.commands.convergence import beam_available, closed_form, write_report
+    from fem.commands.convergence import closed_form, write_report
     from fem.convergence import QUANTITIES, refine, summarize
     from fem.solve.linalg import available_backends, choose_backend
 
@@ -98,9 +98,6 @@ def main(argv: list[str] | None = None) -> int:
         refs = closed_form(case)
         notes = []
         elements = list(args.elements)
-        if "beam" in elements and not beam_available():
-            notes.append("beam: not available (fem.beam_model is missing)")
-            elements.remove("beam")
         reference = None
         for fam, steps_mm in families[cname].items():
             echo(f"{case.name}: {fam} refinement")

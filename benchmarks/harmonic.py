@@ -41,9 +41,10 @@ from benchmarks.peers import CASE, machine, mesh_overrides  # noqa: E402
 def worker_modal(mesh: str, points: int) -> dict[str, Any]:
     import scipy.sparse as sp
 
+    from fem.builders import build_model
     from fem.case import load_case
-    from fem.model import AXES, build_model
-    from fem.pipeline import _harmonic
+    from fem.model import AXES
+    from fem.pipeline import harmonic_sweep
     from fem.solve.modal import factor_shifted, solve_modal
     from fem.solve.static import solve_static_shifted
 
@@ -64,7 +65,7 @@ def worker_modal(mesh: str, points: int) -> dict[str, Any]:
     static = solve_static_shifted(model.K, load, lu)
     t_static = time.perf_counter() - t
     t = time.perf_counter()
-    h = _harmonic(case, model, modal, load, static, None)
+    h = harmonic_sweep(case, model, modal, load, static, False)
     t_h = time.perf_counter() - t
     return {
         "n_dofs": model.n_dofs, "backend": lu.backend, "factor_s": t_factor, "eigsh_s": t_eig,
@@ -76,8 +77,9 @@ def worker_modal(mesh: str, points: int) -> dict[str, Any]:
 def worker_full(mesh: str, backend: str, n_freq: int) -> dict[str, Any]:
     import scipy.sparse as sp
 
+    from fem.builders import build_model
     from fem.case import load_case
-    from fem.model import AXES, build_model
+    from fem.model import AXES
     from fem.solve.harmonic import DampingModel, full_transfer
 
     case = load_case(CASE, mesh_overrides(mesh))

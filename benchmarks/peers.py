@@ -120,8 +120,8 @@ def machine() -> str:
 
 
 def build(mesh: str):
+    from fem.builders import build_model
     from fem.case import load_case
-    from fem.model import build_model
 
     case = load_case(CASE, mesh_overrides(mesh))
     t = time.perf_counter()

@@ -1,8 +1,9 @@
 """Constraints as one transformation u_full = T q.
 
-The full DOF vector holds 3 DOFs per mesh node (node-major) followed by 6 DOFs
-(ux, uy, uz, rx, ry, rz) per reference node (point masses). ``T`` maps the
-independent DOFs ``q`` to all of them:
+The full DOF vector holds ``dofs_per_node`` DOFs per mesh node (node-major: 3
+translations for solids, 3 translations and 3 rotations for beams) followed by 6 DOFs
+(ux, uy, uz, rx, ry, rz) per reference node (point masses). ``T`` maps the independent
+DOFs ``q`` to all of them:
 
 - fixed DOFs have an empty row (their value is zero: relative motion to the base);
 - ``distributing`` coupling (RBE3-like): the reference node's 6 DOFs are the weighted
@@ -10,9 +11,12 @@ independent DOFs ``q`` to all of them:
 - ``rigid`` coupling (RBE2-like): the coupled nodes follow the reference node,
   u_i = u_ref + theta x (x_i - x_ref), rows on the reference DOFs.
 
+- ``rigid links`` (beams, :func:`rigid_link_reduction`): a node's 6 DOFs follow a
+  master node's through a rigid offset.
+
 Reduced matrices are ``T^T A T``; a point mass on the reference node then contributes
 ``G^T M_ref G`` (distributing) exactly as DESIGN.md asks. That term is a dense block over
-all coupled DOFs, so :func:`fem.model.reduced_matrices` keeps it factored
+all coupled DOFs, so :meth:`Reduction.reduced_matrices` keeps it factored
 (:mod:`fem.solve.lowrank`) instead of adding it to the sparse M.
 """
 
@@ -25,6 +29,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from fem.errors import ModelError
+from fem.solve.lowrank import SparsePlusLowRank
+
+#: DOFs of a reference node: ux, uy, uz, rx, ry, rz
+REFERENCE_DOFS = 6
 
 
 def skew(r: np.ndarray) -> np.ndarray:
@@ -90,11 +98,13 @@ def rigid_map(points: np.ndarray, reference: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Reduction:
-    """u_full = T @ q; ``T`` is (n_full, n_red) CSR."""
+    """u_full = T @ q; ``T`` is (n_full, n_red) CSR over ``dofs_per_node`` DOFs per mesh
+    node, then 6 per reference node."""
 
     T: sp.csr_matrix
     n_nodes: int
     n_reference: int
+    dofs_per_node: int = 3
 
     @property
     def n_full(self) -> int:
@@ -103,6 +113,15 @@ class Reduction:
     @property
     def n_reduced(self) -> int:
         return self.T.shape[1]
+
+    @property
+    def n_mesh_dofs(self) -> int:
+        """Full DOFs of the mesh nodes (the reference nodes' follow them)."""
+        return self.dofs_per_node * self.n_nodes
+
+    def reference_dof(self, reference: int, local: int) -> int:
+        """Full DOF index of reference node ``reference``'s DOF ``local`` (0..5)."""
+        return self.n_mesh_dofs + REFERENCE_DOFS * reference + local
 
     def reduce(self, A: sp.spmatrix) -> sp.csr_matrix:
         """T^T A T for a full-space matrix (symmetric in, symmetric out)."""
@@ -115,6 +134,51 @@ class Reduction:
     def expand(self, q: np.ndarray) -> np.ndarray:
         return self.T @ q
 
+    def reduced_matrices(
+        self, K: sp.spmatrix, M: sp.spmatrix, reference_masses: np.ndarray
+    ) -> tuple[sp.csr_matrix, sp.csr_matrix | SparsePlusLowRank]:
+        """T^T K_full T and T^T M_full T for mesh matrices K, M and reference-node masses
+        (6 per reference node: m, m, m, Ixx, Iyy, Izz; no stiffness there).
+
+        The reference rows of T are the coupling maps, so the point mass adds
+        ``U diag(m_ref) U^T`` (U = the reference rows of T, transposed), a dense block over
+        the DOFs U touches. A rigid coupling (unit rows) or a beam's offset link touches at
+        most one node's 6 DOFs: that block is added. A distributing coupling touches every
+        coupled DOF, and its term is kept factored (:mod:`fem.solve.lowrank`)."""
+        n_mesh = self.n_mesh_dofs
+        T_mesh = self.T[:n_mesh]
+        T_mesh_t = T_mesh.T.tocsr()
+        K_reduced = (T_mesh_t @ K @ T_mesh).tocsr()
+        M_sparse = (T_mesh_t @ M @ T_mesh).tocsr()
+        if not reference_masses.size:
+            return K_reduced, M_sparse
+        U = self.T[n_mesh:].T.tocsc()
+        keep = reference_masses != 0.0
+        U, masses = U[:, keep], reference_masses[keep]
+        if np.unique(U.indices).size <= REFERENCE_DOFS:  # at most a 6 x 6 block: add it
+            return K_reduced, (M_sparse + U @ sp.diags(masses) @ U.T).tocsr()
+        return K_reduced, SparsePlusLowRank(M_sparse, U, masses)
+
+    def rigid_translation_loads(
+        self, M: sp.spmatrix, reference_masses: np.ndarray
+    ) -> tuple[np.ndarray, float]:
+        """The influence vectors T^T M_full r_d of unit rigid translations d = x, y, z
+        (mesh nodes and reference nodes move together), (n_reduced, 3), and the total
+        mass r_z^T M_full r_z."""
+        k, n_mesh = self.dofs_per_node, self.n_mesh_dofs
+        rigid = np.zeros((n_mesh, 3))
+        for d in range(3):
+            rigid[d::k, d] = 1.0
+        M_rigid = M @ rigid
+        influence = self.T[:n_mesh].T @ M_rigid
+        total_mass = float(rigid[:, 2] @ M_rigid[:, 2])
+        for ref in range(self.n_reference):
+            masses = reference_masses[REFERENCE_DOFS * ref : REFERENCE_DOFS * ref + 3]
+            first = self.reference_dof(ref, 0)
+            influence += self.T[first : first + 3].T @ (masses[:, None] * np.eye(3))
+            total_mass += float(masses[2])
+        return np.asarray(influence), total_mass
+
 
 def build_reduction(
     points: np.ndarray,
@@ -122,9 +186,10 @@ def build_reduction(
     couplings: Sequence[Coupling] = (),
     n_reference: int = 0,
 ) -> Reduction:
-    """Assemble T for fixed DOFs and point-mass couplings (see module docstring)."""
+    """T for a solid mesh (3 DOFs per node): fixed DOFs and point-mass couplings (see the
+    module docstring)."""
     n_nodes = points.shape[0]
-    n_full = 3 * n_nodes + 6 * n_reference
+    n_full = 3 * n_nodes + REFERENCE_DOFS * n_reference
     fixed = np.zeros(n_full, dtype=bool)
     fixed[np.asarray(fixed_dofs, dtype=np.int64)] = True
     dependent = np.zeros(n_full, dtype=bool)
@@ -170,3 +235,43 @@ def build_reduction(
         shape=(n_full, int(independent.sum())),
     )
     return Reduction(T, n_nodes, n_reference)
+
+
+def rigid_offset(r: np.ndarray) -> np.ndarray:
+    """6 x 6: (u, theta) of a point at offset r from a node = this @ (u, theta) of the node."""
+    R = np.eye(REFERENCE_DOFS)
+    R[:3, 3:] = -skew(np.asarray(r, float))
+    return R
+
+
+def rigid_link_reduction(
+    n_nodes: int,
+    fixed_nodes: np.ndarray,
+    links: Sequence[tuple[int, int, np.ndarray]],
+    n_reference: int,
+) -> Reduction:
+    """T for a mesh of 6-DOF nodes (beams): clamped nodes and rigid links.
+
+    ``links`` are (dependent slot, master node, offset) in dependency order; a slot <
+    n_nodes is a mesh node, n_nodes + i is reference node i. Each dependent slot's 6 rows
+    are the rigid-offset map times its master's rows (masters are independent, fixed, or
+    earlier dependents).
+    """
+    k = REFERENCE_DOFS  # a beam node has the reference node's 6 DOFs
+    n_full = k * (n_nodes + n_reference)
+
+    def slots(node: int) -> np.ndarray:
+        return k * node + np.arange(k)
+
+    fixed_mask = np.zeros(n_full, bool)
+    if len(fixed_nodes):
+        fixed_mask[np.concatenate([slots(node) for node in fixed_nodes])] = True
+    dependent_mask = np.zeros(n_full, bool)
+    for dependent, _, _ in links:
+        dependent_mask[slots(dependent)] = True
+    independent = np.flatnonzero(~fixed_mask & ~dependent_mask)
+    T = np.zeros((n_full, independent.size))
+    T[independent, np.arange(independent.size)] = 1.0
+    for dependent, master, offset in links:  # a handful of links: no hot loop
+        T[slots(dependent)] = rigid_offset(offset) @ T[slots(master)]
+    return Reduction(sp.csr_matrix(T), n_nodes, n_reference, dofs_per_node=k)

@@ -24,6 +24,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from fem.case import Case, load_case, parse_case
+from fem.elements import ELEMENTS
 
 #: the quantities a convergence study tracks: key -> (label, unit)
 QUANTITIES: dict[str, tuple[str, str]] = {
@@ -96,18 +97,18 @@ def run_one(case: Case) -> ConvergenceRow:
     from fem.pipeline import analyse
 
     t0 = time.perf_counter()
-    an = analyse(case)
+    analysis = analyse(case)
     seconds = time.perf_counter() - t0
     m = case.mesh
     return ConvergenceRow(
         element=m.element,
         size_mm=float(m.size) * 1e3,
         layers=int(m.thickness_layers),
-        n_dofs=int(an.model.n_dofs),
-        n_cells=int(an.model.mesh.n_cells),
-        f1_hz=float(an.modal.frequencies_hz[0]),
-        tip_mm_per_g=float(an.static.tip_deflection) * 1e3,
-        rotation_deg_per_g=float(np.degrees(an.static.gyro_rotation)),
+        n_dofs=int(analysis.model.n_dofs),
+        n_cells=int(analysis.model.mesh.n_cells),
+        f1_hz=float(analysis.modal.frequencies_hz[0]),
+        tip_mm_per_g=float(analysis.static.tip_deflection) * 1e3,
+        rotation_deg_per_g=float(np.degrees(analysis.static.gyro_rotation)),
         seconds=seconds,
     )
 
@@ -127,7 +128,7 @@ def refine(
     rows: list[ConvergenceRow] = []
     seen: set[tuple[float, int]] = set()
     for size, layers in steps:
-        layers = 1 if element == "beam" else int(layers)
+        layers = 1 if ELEMENTS[element].cell_type == "line" else int(layers)  # no layers
         key = (round(float(size), 12), layers)
         if key in seen:
             continue

@@ -1,5 +1,11 @@
-"""The analysis a case asks for, as plain data: case -> model -> modal -> static ->
-harmonic -> sensor quantities. No files are written here (see ``fem.io.report``)."""
+"""The analysis a case asks for, as typed data, in one direction: case -> mesh -> model
+-> modal -> static -> harmonic -> sensor quantities -> :class:`Analysis`.
+
+:func:`prepare` does everything that can be decided without solving (size and memory
+guards, mesh, model, pinball, mesh warnings, the harmonic sweep's cost); ``jerkfem
+check`` stops there, :func:`analyse` goes on to solve. No files are written here and
+nothing calls back into the output layer (see :mod:`fem.io.outputs`).
+"""
 
 from __future__ import annotations
 
@@ -12,10 +18,17 @@ import numpy as np
 import scipy.sparse as sp
 from tqdm import tqdm
 
+from fem.builders import MeshExtent, build_model, builder_for
 from fem.errors import ModelError
-from fem.mesh.checks import mesh_warnings
-from fem.model import AXES, Model, build_model
-from fem.resources import check_factor_memory, check_mesh_size, rigid_body_modes
+from fem.model import AXES, Model
+from fem.resources import (
+    SweepCost,
+    check_factor_memory,
+    check_mesh_size,
+    check_sweep_cost,
+    model_size_estimate,
+    rigid_body_modes,
+)
 from fem.sensor import (
     G_ACCEL,
     BandStats,
@@ -32,21 +45,23 @@ from fem.solve.static import solve_static, solve_static_shifted
 
 DEG = 180.0 / np.pi
 
+Echo = Callable[[str], None]
+
 
 class Stages:
     """Prints one line per stage with its wall time (to stderr via ``echo``)."""
 
-    def __init__(self, echo: Callable[[str], None] | None = None):
-        self.echo = echo or (lambda s: None)
+    def __init__(self, echo: Echo | None = None):
+        self.echo = echo or (lambda text: None)
         self.times: dict[str, float] = {}
 
     def run(self, name: str, fn, *args, **kwargs):
         t0 = time.perf_counter()
         self.echo(f"  {name} ...")
         out = fn(*args, **kwargs)
-        dt = time.perf_counter() - t0
-        self.times[name] = self.times.get(name, 0.0) + dt
-        self.echo(f"  {name}: {dt:.2f} s")
+        seconds = time.perf_counter() - t0
+        self.times[name] = self.times.get(name, 0.0) + seconds
+        self.echo(f"  {name}: {seconds:.2f} s")
         return out
 
 
@@ -58,7 +73,7 @@ class StaticResult:
     gyro_rotation: float  # rad, |theta_axis| of the gyroscope
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class HarmonicResult:
     method: str
     damping: DampingModel
@@ -75,8 +90,25 @@ class HarmonicResult:
     calibration: Calibration
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
+class Prepared:
+    """Everything decided before the first solve: the model and what it will cost."""
+
+    case: object
+    model: Model
+    mesh_extent: MeshExtent | None  # the generated mesh's estimate (None: a mesh file)
+    shift: float | None  # the modal shift sigma, (rad/s)^2, or None for the default
+    factor_backend: str
+    factor_bytes: float  # estimated memory of the first factorization
+    sweep: SweepCost | None  # the harmonic sweep's estimated cost (None: no sweep)
+    warnings: tuple[str, ...] = ()
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Analysis:
+    """The results of a case, as the output layer and the reports read them."""
+
     case: object
     model: Model
     modal: ModalResult
@@ -148,42 +180,69 @@ def closed_form_references(case, modal: ModalResult | None = None) -> dict:
     return ref
 
 
-def analyse(
-    case,
-    echo: Callable[[str], None] | None = None,
-    progress=None,
-    force: bool = False,
-    warn: Callable[[str], None] | None = None,
-    on_modal: Callable[[Model, ModalResult], None] | None = None,
-) -> Analysis:
-    """Run everything the case asks for and return the results as plain data.
-
-    ``force`` skips the memory guard; ``warn`` receives each warning as it arises;
-    ``progress`` (default: when ``echo`` is given) shows a bar for full harmonic solves.
-    ``on_modal(model, modal)`` is called as soon as the modes are known (``jerkfem run``
-    starts rendering them then).
-    """
-    progress = echo is not None if progress is None else bool(progress)
-    st = Stages(echo)
+def prepare(
+    case, *, force: bool = False, warn: Echo | None = None, echo: Echo | None = None
+) -> Prepared:
+    """Everything decidable without solving, by the same code ``jerkfem check`` and
+    :func:`analyse` run: the mesh-size guard, the mesh and the model (pinball selection
+    included), the mesh warnings, the memory guard of the first factorization and the
+    harmonic sweep's cost guard. ``force`` skips the memory and cost guards (not the
+    absurd-size ones); ``warn`` receives each warning; ``echo`` the stage lines."""
+    stages = Stages(echo)
     warnings: list[str] = []
 
-    def _warn(msg: str) -> None:
-        warnings.append(msg)
+    def _warn(message: str) -> None:
+        warnings.append(message)
         if warn is not None:
-            warn(msg)
+            warn(message)
 
-    check_mesh_size(case, force)
-    model = st.run("assemble model", build_model, case)
-    if model.mesh.cell_type != "line":
-        layers = None if case.mesh.file else case.mesh.thickness_layers
-        for msg in mesh_warnings(model.mesh, model.element, layers):
-            _warn(msg)
+    # LEAD: call fem.case.case_warnings(case) here (slice h2) and pass each to _warn.
+    extent = check_mesh_size(case, force)
+    # the sweep's cost, before meshing when it does not need the model's real size (a
+    # generated mesh's size is estimated; modal superposition does not depend on it)
+    sweep = None
+    needs_model = extent is None and case.harmonic is not None and case.harmonic.method == "full"
+    if not needs_model:
+        size = (0.0, 0.0) if extent is None else model_size_estimate(case, extent)
+        sweep = check_sweep_cost(case, *size, force)
+    model = stages.run("assemble model", build_model, case)
+    if needs_model:
+        sweep = check_sweep_cost(case, model.n_dofs, model.K.nnz, force)
+    for message in builder_for(case.mesh.element).mesh_warnings(case, model.mesh):
+        _warn(message)
     shift_hz = case.modal.shift_hz
     shift = None if shift_hz is None else (2 * np.pi * shift_hz) ** 2
-    kind = "spd" if shift is None else "real_symmetric"
-    check_factor_memory(model.K, choose_backend(kind), force)
-    lu_shift, sigma = st.run("factor K - sigma M", factor_shifted, model.K, model.M, shift)
-    modal = st.run(
+    backend = choose_backend("spd" if shift is None else "real_symmetric")
+    need = check_factor_memory(model.K, backend, force)
+    return Prepared(
+        case=case, model=model, mesh_extent=extent, shift=shift, factor_backend=backend,
+        factor_bytes=need, sweep=sweep, warnings=tuple(warnings), timings=stages.times,
+    )  # fmt: skip
+
+
+def analyse(
+    case,
+    *,
+    echo: Echo | None = None,
+    warn: Echo | None = None,
+    force: bool = False,
+    progress: bool | None = None,
+) -> Analysis:
+    """Run everything the case asks for and return the results as typed data.
+
+    ``force`` skips the memory and cost guards; ``warn`` receives each warning as it
+    arises; ``progress`` (default: when ``echo`` is given) shows a bar for full harmonic
+    solves.
+    """
+    progress = echo is not None if progress is None else bool(progress)
+    prepared = prepare(case, force=force, warn=warn, echo=echo)
+    stages = Stages(echo)
+    stages.times.update(prepared.timings)
+    model = prepared.model
+    lu_shift, sigma = stages.run(
+        "factor K - sigma M", factor_shifted, model.K, model.M, prepared.shift
+    )
+    modal = stages.run(
         "modal solve",
         solve_modal, model.K, model.M, case.modal.modes, model.influence, model.total_mass,
         sigma, "auto", 1e-12, lu_shift,
@@ -196,18 +255,14 @@ def analyse(
             f"mode(s) ({freqs}); fix more of the structure (the 'fixed' set) or tie loose "
             "parts and point masses to it."
         )
-    if on_modal is not None:
-        on_modal(model, modal)
     direction = case.harmonic.direction if case.harmonic else "z"
-    d = AXES[direction]
-    load_unit = -model.influence[:, d]  # per unit base acceleration along d
+    load_unit = -model.influence[:, AXES[direction]]  # per unit base acceleration
     static_unit = None
     if sigma < 0:
-        static_unit = st.run("static solve", solve_static_shifted, model.K, load_unit, lu_shift)
+        static_unit = stages.run("static solve", solve_static_shifted, model.K, load_unit, lu_shift)
     if static_unit is None:
-        static_unit = st.run("static solve", solve_static, model.K, load_unit)
-    axis = case.sensor.axis
-    gyro = f"gyro_r{axis}"
+        static_unit = stages.run("static solve", solve_static, model.K, load_unit)
+    gyro = f"gyro_r{case.sensor.axis}"
     tip = f"tip_u{direction}"
     tip_static = float(model.read(tip, static_unit)) if tip in model.readouts else np.nan
     static = StaticResult(
@@ -218,11 +273,17 @@ def analyse(
     )
     harmonic = None
     if case.harmonic is not None:
-        harmonic = st.run(
-            "harmonic sweep", _harmonic, case, model, modal, load_unit, static_unit, progress
-        )
-    refs = st.run("closed forms", closed_form_references, case, modal)
-    return Analysis(case, model, modal, static, harmonic, refs, st.times, tuple(warnings))
+        if prepared.sweep is not None and echo is not None:
+            echo(f"  harmonic sweep: {prepared.sweep.describe()}")
+        harmonic = stages.run(
+            "harmonic sweep", harmonic_sweep, case, model, modal, load_unit, static_unit,
+            progress,
+        )  # fmt: skip
+    references = stages.run("closed forms", closed_form_references, case, modal)
+    return Analysis(
+        case=case, model=model, modal=modal, static=static, harmonic=harmonic,
+        references=references, timings=stages.times, warnings=prepared.warnings,
+    )  # fmt: skip
 
 
 def _probe_frequencies(probes, modal: ModalResult) -> list[float]:
@@ -236,23 +297,34 @@ def _probe_frequencies(probes, modal: ModalResult) -> list[float]:
     return out
 
 
-def _harmonic(case, model: Model, modal: ModalResult, load, static_unit, progress):
-    h = case.harmonic
-    damping = damping_model(h.damping)
+def harmonic_sweep(
+    case,
+    model: Model,
+    modal: ModalResult,
+    load: np.ndarray,
+    static_unit: np.ndarray,
+    progress: bool,
+) -> HarmonicResult:
+    """The harmonic sweep of ``case.harmonic``: transfer functions, the jerk sensitivity,
+    its band statistics, the probes and the calibration curve."""
+    spec = case.harmonic
+    damping = damping_model(spec.damping)
     ratios = damping.modal_ratios(modal.omega)
-    in_range = (modal.frequencies_hz >= h.range_hz[0]) & (modal.frequencies_hz <= h.range_hz[1])
+    in_range = (modal.frequencies_hz >= spec.range_hz[0]) & (
+        modal.frequencies_hz <= spec.range_hz[1]
+    )
     freqs = frequency_grid(
-        h.range_hz[0], h.range_hz[1], h.points, modal.frequencies_hz[in_range],
-        ratios[in_range], h.cluster,
+        spec.range_hz[0], spec.range_hz[1], spec.points, modal.frequencies_hz[in_range],
+        ratios[in_range], spec.cluster,
     )  # fmt: skip
     axis = case.sensor.axis
-    names = [f"tip_u{h.direction}", f"gyro_r{axis}"]
+    names = [f"tip_u{spec.direction}", f"gyro_r{axis}"]
     R = _stack([model.readouts[n] for n in names])
-    probes_hz = _probe_frequencies(h.probes, modal)
+    probes_hz = _probe_frequencies(spec.probes, modal)
     band = case.sensor.band_hz
     band_grid = np.geomspace(max(band[0], 1e-3), band[1], 400)
     cal_f = np.asarray(case.calibration.frequencies_hz, float)
-    if h.method == "modal":
+    if spec.method == "modal":
         note = damping.describe() + " (modal superposition with static residual)"
 
         def transfer(f, project=R):
@@ -288,9 +360,9 @@ def _harmonic(case, model: Model, modal: ModalResult, load, static_unit, progres
     gyro_mV = case.sensor.gyro_sensitivity * (np.pi / 180.0) * 1e3  # V/(rad/s) -> mV/(deg/s)
     sens = sensitivities(freqs, theta_pa, gyro_mV)
     bode = sens
-    if h.method == "modal":
+    if spec.method == "modal":
         lo = max(min(band[0], 0.1), 1e-3)
-        bode_f = np.union1d(freqs[freqs > 0], np.geomspace(lo, h.range_hz[1], 300))
+        bode_f = np.union1d(freqs[freqs > 0], np.geomspace(lo, spec.range_hz[1], 300))
         bode = sensitivities(bode_f, transfer(bode_f)[:, 1], gyro_mV)
     band_resp = transfer(band_grid)[:, 1]
     band_sens = sensitivities(band_grid, band_resp, gyro_mV)
@@ -305,29 +377,30 @@ def _harmonic(case, model: Model, modal: ModalResult, load, static_unit, progres
         float(band_grid[imax]),
     )  # fmt: skip
     probe_full = transfer(np.asarray(probes_hz), None)  # (np, n_red) complex per unit accel
-    levels = np.asarray(h.accelerations, float)
+    levels = np.asarray(spec.accelerations, float)
     probe_rows = []
     probe_fields = {}
     for k, f in enumerate(probes_hz):
         q = probe_full[k]
         tip_amp = abs(complex(model.read(names[0], q)))
-        th = complex(model.read(names[1], q))
-        omega_amp = 2 * np.pi * f * abs(th) * DEG
+        theta = complex(model.read(names[1], q))
+        omega_amp = 2 * np.pi * f * abs(theta) * DEG
         probe_fields[f] = model.node_displacements(q) * G_ACCEL
-        for a in levels:
+        for level in levels:
             probe_rows.append(
                 {
                     "frequency_hz": f,
-                    "probe": str(h.probes[k]),
-                    "acceleration_g": a / G_ACCEL,
-                    "tip_deflection_mm": tip_amp * a * 1e3,
-                    "angular_velocity_deg_s": omega_amp * a,
-                    "rotation_deg": abs(th) * a * DEG,
+                    "probe": str(spec.probes[k]),
+                    "acceleration_g": level / G_ACCEL,
+                    "tip_deflection_mm": tip_amp * level * 1e3,
+                    "angular_velocity_deg_s": omega_amp * level,
+                    "rotation_deg": abs(theta) * level * DEG,
                 }
             )
     return HarmonicResult(
-        h.method, damping, note, freqs, levels, tip_pa, theta_pa, sens, bode, stats, probe_rows,
-        probe_fields, cal,
+        method=spec.method, damping=damping, damping_note=note, freq_hz=freqs, levels=levels,
+        tip_per_accel=tip_pa, theta_per_accel=theta_pa, sensitivity=sens, bode=bode,
+        band=stats, probes=probe_rows, probe_fields=probe_fields, calibration=cal,
     )  # fmt: skip
 
 

@@ -1,10 +1,13 @@
 """Resource guards: refuse a model that cannot fit before spending minutes on it.
 
-Two checks, both conservative estimates rather than promises:
+Conservative estimates rather than promises, all in floating point (a count becomes an
+integer only after it has passed its guard):
 
 * ``check_mesh_size`` before meshing: the cell count a generated mesh would have, so a
   typo such as a bare ``length: 35`` (35 m in SI) with ``size: 1 mm`` is refused in
-  milliseconds instead of exhausting memory in the mesher.
+  milliseconds instead of exhausting memory in the mesher; the generated mesh's size comes
+  from the element's builder (:mod:`fem.builders`), its density from
+  :data:`fem.elements.ELEMENTS`.
 * ``check_factor_memory`` before the first factorization: PARDISO's peak memory for the
   factor of K - sigma M of the L-35 meshes is ``9.5 (1 + 0.05 log2(n / 3.1e4))`` x 12 bytes
   per entry of K's upper triangle (its own reports, iparm[14..16]: 9.7 at 31k DOFs and
@@ -16,14 +19,18 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
+from fem.builders import MeshExtent, builder_for
+from fem.elements import ELEMENTS
 from fem.errors import CaseError, ModelError
-from fem.mesh.structured import division_count
 
 MAX_CELLS = 20_000_000  # beyond this even the mesh arrays alone are several GB
+#: a length (m) no sensor part has: beyond it a size guard blames the length's unit
+IMPLAUSIBLE_LENGTH = 100.0
 
 
 def available_memory_bytes() -> int:
@@ -38,85 +45,81 @@ def available_memory_bytes() -> int:
         return int(info["MemAvailable"].split()[0]) * 1024
 
 
-def mesh_blocks(case) -> list[tuple[int, int, int]]:
-    """(nx, ny, nz) cell counts of the generated strip and base blocks, as
-    :func:`fem.mesh.structured.sensor_mesh` divides them; [] for imported meshes and
-    beams. Counts only: no arrays, so an absurd size costs nothing."""
-    spec = case.mesh
-    if getattr(spec, "file", None) or spec.element == "beam":
-        return []
-    s, b = case.geometry.cantilever, case.geometry.base
-    L, W, t = s.length, s.width, s.thickness
-    hx, hy = spec.size_x or spec.size, spec.size_y or spec.size
-    nz = spec.thickness_layers
-    if b is None:
-        return [(division_count(0.0, L, hx), division_count(-W / 2, W / 2, hy, (0.0,)), nz)]
-    ny_strip = division_count(-W / 2, W / 2, hy, (0.0,))
-    ny_base = ny_strip
-    if b.width > W * (1 + 1e-9):
-        ny_base += 2 * division_count(W / 2, b.width / 2, hy)
-    below = b.height - t
-    nz_below = (
-        division_count(-b.height + t / 2, -t / 2, spec.base_size or spec.size)
-        if below > 1e-9 * b.height
-        else 0
-    )
-    return [
-        (division_count(0.0, L, hx), ny_strip, nz),
-        (division_count(-b.length, 0.0, hx), ny_base, nz + nz_below),
-    ]
+def estimate_mesh(case) -> MeshExtent | None:
+    """The generated mesh's size (floats, no arrays), by the element's builder; None for a
+    mesh file."""
+    return builder_for(case.mesh.element).estimate_mesh(case)
 
 
-def estimate_cells(case) -> int:
-    """Cells of the generated strip (+ base) mesh the case asks for (0 for imported)."""
-    return int(sum(a * b * c for a, b, c in mesh_blocks(case)))
+def estimate_cells(case) -> float:
+    """Cells of the generated mesh the case asks for (0 for a mesh file)."""
+    extent = estimate_mesh(case)
+    return 0.0 if extent is None else extent.cells
 
 
-def estimate_nodes(case) -> int:
+def estimate_nodes(case) -> float:
     """Nodes of the generated mesh: corner nodes of each block, plus the edge midside nodes
     for hex20 (the blocks' shared face counted twice: a slight overestimate)."""
-    quadratic = case.mesh.element == "hex20"
-    total = 0
-    for a, b, c in mesh_blocks(case):
-        total += (a + 1) * (b + 1) * (c + 1)
-        if quadratic:
-            total += a * (b + 1) * (c + 1) + (a + 1) * b * (c + 1) + (a + 1) * (b + 1) * c
-    return int(total)
+    extent = estimate_mesh(case)
+    return 0.0 if extent is None else extent.nodes
 
 
-#: stiffness nonzeros per free DOF, an upper bound (L-35 hex20: 132 with one layer, 145 with two)
-NNZ_PER_DOF = {"hex8": 75.0, "hex8i": 75.0, "hex20": 150.0}
 #: bytes per stored entry of K held while factoring: K, K - sigma M, its upper triangle
 #: for PARDISO and M's sparse part (measured peak: ~36)
 MODEL_BYTES_PER_NNZ = 36.0
 
 
-def check_mesh_size(case, force: bool = False) -> None:
-    """Before meshing: CaseError naming mesh.size when the generated mesh would be absurdly
-    large, ModelError when assembling and factoring it would not fit in memory."""
-    n = estimate_cells(case)
-    if n and not force:
-        el = case.mesh.element
-        dofs = 3 * estimate_nodes(case)
-        nnz = NNZ_PER_DOF.get(el, 150.0) * dofs
-        need = MODEL_BYTES_PER_NNZ * nnz + factor_bytes(dofs, nnz, "pardiso")
-        free = available_memory_bytes()
-        if need > 0.85 * free and n <= MAX_CELLS:
-            raise ModelError(
-                f"this mesh ({n:.3g} {el} elements, about {dofs:.3g} DOFs) needs about "
-                f"{need / 2**30:.1f} GB to assemble and factor but only {free / 2**30:.1f} "
-                "GB are free; use a coarser mesh.size, fewer mesh.thickness_layers, hex8i "
-                "instead of hex20, or --force to try anyway."
+def _mm(length_m: float) -> str:
+    return f"{length_m * 1e3:.3g} mm"
+
+
+def check_mesh_size(case, force: bool = False) -> MeshExtent | None:
+    """Before meshing, in floating point: CaseError naming the element-size key when an
+    element is larger than the strip it divides, CaseError naming the size key (or the
+    length key, when the length itself is implausible) when the generated mesh would be
+    absurdly large, ModelError when assembling and factoring it would not fit in memory.
+    Returns the estimate (None for a mesh file)."""
+    extent = estimate_mesh(case)
+    if extent is None:
+        return None
+    for span in extent.spans:
+        if span.size > span.length * (1 + 1e-9):
+            raise CaseError(
+                span.size_key,
+                f"an element size of {_mm(span.size)} is larger than the "
+                f"{_mm(span.length)} {span.length_key} it divides; use a size of at most "
+                f"a quarter of it (a bare number is metres).",
             )
-    if n > MAX_CELLS:
-        s = case.geometry.cantilever
-        raise CaseError(
-            "mesh.size",
-            f"a {case.mesh.size * 1e3:g} mm mesh of a {s.length * 1e3:g} x {s.width * 1e3:g} x "
-            f"{s.thickness * 1e3:g} mm strip would have about {n:.3g} elements (limit "
-            f"{MAX_CELLS:.0e}); coarsen mesh.size, or check the geometry's units (a bare "
-            "number is metres).",
+    if not extent.cells <= MAX_CELLS:  # also catches inf and nan
+        worst = extent.divisions[0]
+        blame_length = not worst.length <= IMPLAUSIBLE_LENGTH
+        key = worst.length_key if blame_length else worst.size_key
+        fix = (
+            f"check the unit of {worst.length_key} (a bare number is metres; no sensor part "
+            f"is longer than {IMPLAUSIBLE_LENGTH:g} m)"
+            if blame_length
+            else f"coarsen {worst.size_key}, or check the unit of {worst.length_key} (a bare "
+            "number is metres)"
         )
+        raise CaseError(
+            key,
+            f"elements of {_mm(worst.size)} along the {_mm(worst.length)} "
+            f"{worst.length_key} make a mesh of about {extent.cells:.3g} elements (limit "
+            f"{MAX_CELLS:.0e}); {fix}.",
+        )
+    if force:
+        return extent
+    dofs, nnz = model_size_estimate(case, extent)
+    need = MODEL_BYTES_PER_NNZ * nnz + factor_bytes(dofs, nnz, "pardiso")
+    free = available_memory_bytes()
+    if need > 0.85 * free:
+        raise ModelError(
+            f"this mesh ({extent.cells:.3g} {case.mesh.element} elements, about {dofs:.3g} "
+            f"DOFs) needs about {need / 2**30:.1f} GB to assemble and factor but only "
+            f"{free / 2**30:.1f} GB are free; use a coarser mesh.size, fewer "
+            "mesh.thickness_layers, hex8i instead of hex20, or --force to try anyway."
+        )
+    return extent
 
 
 def estimate_factor_bytes(A: sp.spmatrix, backend: str, complex_values: bool = False) -> float:
@@ -159,3 +162,113 @@ def rigid_body_modes(eigenvalues: np.ndarray, K: sp.spmatrix, M: sp.spmatrix) ->
     ok = md > 0
     scale = float(np.median(kd[ok] / md[ok])) if ok.any() else 1.0
     return np.flatnonzero(np.asarray(eigenvalues) < 1e-12 * scale)
+
+
+# --------------------------------------------------------------------------- the sweep
+
+#: measured on the L-35 model (2 cores): a modal-superposition sweep and its outputs
+#: (frf.csv, the Bode and sensitivity figures) cost about this much per frequency
+MODAL_SECONDS_PER_FREQUENCY = 2e-5
+MODAL_BYTES_PER_FREQUENCY = 2e3
+#: a full (direct) complex solve: about 2 s per frequency on the 1 mm L-35 hex20 model
+#: (FULL_REFERENCE_BYTES of complex factor); other models scale with their factor size
+FULL_SECONDS_PER_SOLVE = 2.0
+FULL_REFERENCE_BYTES = 1.0e9
+#: a sweep estimated to take longer than this is refused unless --force
+MAX_SWEEP_SECONDS = 3600.0
+#: the band grid of the modal method, the extra log-spaced Bode points, and the
+#: frequencies packed around each mode in range (fem.solve.harmonic.frequency_grid)
+BAND_POINTS, BODE_POINTS, CLUSTER_POINTS_PER_MODE = 400, 300, 13
+
+
+@dataclass(frozen=True)
+class SweepCost:
+    """The estimated cost of a harmonic sweep and its outputs (floats: estimates)."""
+
+    method: str
+    frequencies: float  # frequencies evaluated (grid, band, Bode, calibration, probes)
+    solves: float  # full complex solves (the full method), 0 for modal superposition
+    seconds: float
+    bytes: float
+
+    def describe(self) -> str:
+        what = (
+            f"{self.solves:.3g} full complex solves"
+            if self.solves
+            else f"{self.frequencies:.3g} frequencies by modal superposition"
+        )
+        return f"{what}, about {_duration(self.seconds)} and {_size(self.bytes)}"
+
+
+def _size(n_bytes: float) -> str:
+    if n_bytes < 2**30:
+        return f"{n_bytes / 2**20:.0f} MB"
+    return f"{n_bytes / 2**30:.3g} GB"
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 1:
+        return "under a second"
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.3g} h"
+
+
+def estimate_sweep_cost(case, n_dofs: float, nnz: float) -> SweepCost | None:
+    """The cost of ``case.harmonic`` on a model of ``n_dofs`` free DOFs and ``nnz`` stiffness
+    entries, before it starts (None: no sweep). Floats throughout: the counts may be
+    absurd."""
+    spec = case.harmonic
+    if spec is None:
+        return None
+    grid = float(spec.points)
+    if spec.cluster:
+        grid += CLUSTER_POINTS_PER_MODE * case.modal.modes
+    extra = len(case.calibration.frequencies_hz) + len(spec.probes)
+    if spec.method == "modal":
+        frequencies = 2 * grid + BAND_POINTS + BODE_POINTS + extra
+        return SweepCost(
+            "modal", frequencies, 0.0, MODAL_SECONDS_PER_FREQUENCY * frequencies,
+            MODAL_BYTES_PER_FREQUENCY * frequencies,
+        )  # fmt: skip
+    solves = grid + extra
+    factor = factor_bytes(n_dofs, nnz, "pardiso", complex_values=True)
+    seconds = FULL_SECONDS_PER_SOLVE * solves * max(factor / FULL_REFERENCE_BYTES, 0.05)
+    held = 16.0 * n_dofs * solves  # every solved response is kept until the end
+    return SweepCost("full", solves, solves, seconds, held + factor)
+
+
+def check_sweep_cost(case, n_dofs: float, nnz: float, force: bool = False) -> SweepCost | None:
+    """CaseError naming harmonic.points when the sweep would take longer than
+    :data:`MAX_SWEEP_SECONDS` or need more memory than is free (unless ``force``)."""
+    cost = estimate_sweep_cost(case, n_dofs, nnz)
+    if cost is None or force or os.environ.get("JERKFEM_FORCE"):
+        return cost
+    free = available_memory_bytes()
+    too_long = not cost.seconds <= MAX_SWEEP_SECONDS
+    if too_long or not cost.bytes <= 0.85 * free:
+        limit = (
+            f"longer than the {_duration(MAX_SWEEP_SECONDS)} allowed"
+            if too_long
+            else f"more than the {free / 2**30:.1f} GB free"
+        )
+        fix = (
+            "use fewer harmonic.points or harmonic.method: modal"
+            if cost.method == "full"
+            else "use fewer harmonic.points"
+        )
+        raise CaseError(
+            "harmonic.points",
+            f"{case.harmonic.points:.3g} points make a sweep of {cost.describe()}, "
+            f"{limit}; {fix}, or --force to run it anyway.",
+        )
+    return cost
+
+
+def model_size_estimate(case, extent: MeshExtent) -> tuple[float, float]:
+    """(free DOFs, stiffness nonzeros) of the model on a generated mesh, upper bounds."""
+    facts = ELEMENTS[case.mesh.element]
+    dofs = facts.dofs_per_node * extent.nodes
+    return dofs, facts.nnz_per_dof * dofs

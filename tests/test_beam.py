@@ -13,6 +13,7 @@ import pytest
 import scipy.linalg as sla
 
 from fem import analytic
+from fem.builders import build_model
 from fem.case import load_case
 from fem.elements.beam import (
     BeamSection,
@@ -23,7 +24,6 @@ from fem.elements.beam import (
     rectangle_torsion_constant,
 )
 from fem.errors import MeshError
-from fem.model import build_model
 from fem.pipeline import analyse
 from fem.solve.modal import solve_modal
 

@@ -10,7 +10,7 @@ from conftest import STEEL, STEEL_NU0, fixed_dofs, rigid_translation
 from fem.analytic import cantilever_frequencies_hz
 from fem.assembly import assemble
 from fem.constraints import build_reduction
-from fem.mesh.structured import box_mesh
+from fem.mesh.grid import box_mesh
 from fem.solve.modal import solve_modal
 from fem.solve.static import solve_static
 

@@ -11,7 +11,8 @@ from fem.elements import hex8, hex20
 from fem.elements.quadrature import gauss_legendre_hex
 from fem.errors import MeshError
 from fem.mesh import Mesh
-from fem.mesh.structured import box_mesh, distort
+from fem.mesh.grid import box_mesh
+from fem.mesh.testing import distort
 from fem.solve.modal import solve_modal
 
 ELEMENTS = [("hex8", "hex8"), ("hex8i", "hex8"), ("hex20", "hex20")]

@@ -26,7 +26,7 @@ from fem.cli import main
 from fem.errors import CaseError, SolverError
 from fem.io.files import write_csv, write_json
 from fem.material import IsotropicMaterial
-from fem.mesh.structured import box_mesh
+from fem.mesh.grid import box_mesh
 from fem.resources import rigid_body_modes
 from fem.solve.modal import factor_shifted, solve_modal
 

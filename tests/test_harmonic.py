@@ -16,7 +16,7 @@ from fem.analytic import sdof_base_excitation
 from fem.assembly import assemble
 from fem.constraints import Coupling, build_reduction
 from fem.material import IsotropicMaterial
-from fem.mesh.structured import box_mesh
+from fem.mesh.grid import box_mesh
 from fem.solve.harmonic import DampingModel, frequency_grid, full_transfer, modal_transfer
 from fem.solve.modal import solve_modal
 from fem.solve.static import solve_static

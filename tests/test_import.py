@@ -14,13 +14,13 @@ import pytest
 import yaml
 from scipy.spatial import cKDTree
 
+from fem.builders import build_mesh, build_model
 from fem.case import load_case, parse_case
 from fem.cli import main
 from fem.errors import CaseError, MeshError
 from fem.mesh import Mesh
 from fem.mesh.io import read_mesh, resolve_roles, surface_nodes
 from fem.mesh.quality import cell_volumes, min_jacobian_ratio
-from fem.model import build_mesh, build_model
 from fem.solve.modal import factor_shifted, solve_modal
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -259,7 +259,7 @@ def test_valid_mesh_sets_parse_to_si() -> None:
 
 def _small_hex20(tmp_path: Path) -> Path:
     """A 2 x 1 x 1 box of hex20 cells as VTU with 0/1 point data and integer cell tags."""
-    from fem.mesh.structured import box_mesh
+    from fem.mesh.grid import box_mesh
 
     m = box_mesh(2.0, 1.0, 1.0, 2, 1, 1, "hex20")
     clamp = np.zeros(m.n_nodes, dtype=np.int32)
@@ -403,7 +403,7 @@ def test_make_l35_script_rebuilds_the_shipped_hex_meshes(tmp_path: Path) -> None
 
 
 def test_hex8_abaqus_file_reads_for_hex8_and_hex8i(tmp_path: Path) -> None:
-    from fem.mesh.structured import box_mesh
+    from fem.mesh.grid import box_mesh
 
     m = box_mesh(4.0, 1.0, 1.0, 4, 1, 1, "hex8")
     path = tmp_path / "bar.inp"

@@ -155,7 +155,7 @@ def test_pardiso_matches_superlu_on_a_stiff_model():
     """A clamped hex20 strip: the shifted stiffness (condition ~1e9) solved by both."""
     from fem.assembly import assemble
     from fem.material import IsotropicMaterial
-    from fem.mesh.structured import box_mesh
+    from fem.mesh.grid import box_mesh
 
     mesh = box_mesh(10e-3, 4e-3, 0.5e-3, 10, 4, 1, "hex20")
     K, M = assemble(mesh, "hex20", [IsotropicMaterial(195e9, 0.27, 7969.0)])

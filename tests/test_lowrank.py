@@ -8,9 +8,9 @@ import pytest
 import scipy.sparse as sp
 from conftest import SMALL_CASE
 
+from fem.builders import build_model
 from fem.case import load_case
 from fem.errors import SolverError
-from fem.model import build_model
 from fem.solve.harmonic import DampingModel, full_transfer
 from fem.solve.linalg import factorize
 from fem.solve.lowrank import SparsePlusLowRank, WoodburyFactorization, factorize_sum, split

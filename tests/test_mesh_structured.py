@@ -10,17 +10,12 @@ import numpy as np
 import pytest
 
 from fem.elements import hex8, hex20
+from fem.elements.hex20 import EDGES as HEX20_EDGES
 from fem.errors import MeshError
-from fem.mesh.structured import (
-    HEX20_EDGES,
-    boundary_nodes,
-    box_mesh,
-    distort,
-    edges,
-    grid_mesh,
-    hex8_to_hex20,
-    sensor_mesh,
-)
+from fem.mesh.grid import box_mesh, edges, grid_mesh
+from fem.mesh.sensor_mesh import sensor_mesh
+from fem.mesh.testing import distort, hex8_to_hex20
+from fem.mesh.topology import boundary_nodes
 from fem.mesh.types import CELL_NODES, Mesh
 
 MM = 1e-3

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from fem.builders import build_model
 from fem.case import load_case
 from fem.constraints import distributing_map, rigid_map, skew
 from fem.errors import CaseError, ModelError
-from fem.model import build_model
 from fem.solve.modal import solve_modal
 from fem.solve.static import solve_static
 

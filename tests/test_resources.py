@@ -1,12 +1,18 @@
-"""The memory guard's size estimates against the meshes and matrices they predict."""
+"""The resource guards: size estimates against the meshes and matrices they predict, and
+the refusals of absurd sizes and sweeps (in floating point, before anything is built)."""
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
+from fem.builders import build_mesh, build_model
 from fem.case import load_case
-from fem.model import build_mesh, build_model
-from fem.resources import NNZ_PER_DOF, estimate_cells, estimate_nodes
+from fem.elements import ELEMENTS
+from fem.errors import CaseError
+from fem.pipeline import prepare
+from fem.resources import MAX_SWEEP_SECONDS, estimate_cells, estimate_nodes
 
 L35 = "cases/l35.yaml"
 
@@ -18,6 +24,8 @@ L35 = "cases/l35.yaml"
         ["mesh.size=2 mm", "mesh.thickness_layers=2", "mesh.base_size=3 mm"],
         ["mesh.element=hex8i", "mesh.size=1.5 mm"],
         ["geometry.base=null"],
+        ["mesh.element=beam"],
+        ["mesh.element=beam", "geometry.base=null"],
     ],
 )
 def test_cell_and_node_estimates_match_the_generated_mesh(overrides) -> None:
@@ -31,4 +39,58 @@ def test_cell_and_node_estimates_match_the_generated_mesh(overrides) -> None:
 def test_stiffness_nonzeros_per_dof_bound_the_l35_hex20_model() -> None:
     model = build_model(load_case(L35))
     per_dof = model.K.nnz / model.n_dofs
-    assert 0.85 * NNZ_PER_DOF["hex20"] <= per_dof <= NNZ_PER_DOF["hex20"]  # 132 (2 layers: 145)
+    bound = ELEMENTS["hex20"].nnz_per_dof
+    assert 0.85 * bound <= per_dof <= bound  # 132 (2 layers: 145)
+
+
+def _refusal(overrides: list[str], **kwargs) -> tuple[CaseError, float]:
+    case = load_case(L35, overrides)
+    t0 = time.perf_counter()
+    with pytest.raises(CaseError) as info:
+        prepare(case, **kwargs)
+    return info.value, time.perf_counter() - t0
+
+
+@pytest.mark.parametrize("length", ["1e30 mm", "1e300 m"])
+def test_an_absurd_length_is_refused_in_milliseconds_naming_it(length) -> None:
+    error, seconds = _refusal([f"geometry.cantilever.length={length}"])
+    assert error.key == "geometry.cantilever.length"
+    assert "elements" in str(error) and "unit" in str(error)
+    assert seconds < 0.5
+
+
+def test_an_absurd_length_is_refused_for_the_beam_too() -> None:
+    error, _ = _refusal(["geometry.cantilever.length=1e30 mm", "mesh.element=beam"])
+    assert error.key == "geometry.cantilever.length"
+
+
+def test_a_tiny_mesh_size_is_refused_naming_the_size_key() -> None:
+    error, seconds = _refusal(["mesh.size_x=1e-9 mm"])
+    assert error.key == "mesh.size_x"
+    assert seconds < 0.5
+
+
+def test_an_element_larger_than_the_strip_blames_the_mesh_size() -> None:
+    error, _ = _refusal(["mesh.size=25 mm"])  # the strip is 20 mm wide
+    assert error.key == "mesh.size"
+    assert "geometry.cantilever.width" in str(error)
+
+
+def test_a_ten_million_point_sweep_is_refused_in_milliseconds() -> None:
+    error, seconds = _refusal(["harmonic.points=10000000"])
+    assert error.key == "harmonic.points"
+    assert "1e+07 points" in str(error) and "--force" in str(error)
+    assert seconds < 0.5
+
+
+def test_a_full_sweep_that_would_take_hours_is_refused() -> None:
+    error, _ = _refusal(["harmonic.method=full", "harmonic.points=20000"])
+    assert error.key == "harmonic.points"
+    assert "full complex solves" in str(error) and "harmonic.method: modal" in str(error)
+
+
+def test_prepare_estimates_the_sweep_of_the_shipped_case() -> None:
+    prepared = prepare(load_case(L35, ["harmonic.method=full"]))
+    assert prepared.sweep is not None and prepared.sweep.solves > 301
+    assert 0 < prepared.sweep.seconds < MAX_SWEEP_SECONDS
+    assert "full complex solves" in prepared.sweep.describe()

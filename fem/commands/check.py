@@ -1,4 +1,5 @@
-"""``jerkfem check CASE``: validate a case and print the model size it would build."""
+"""``jerkfem check CASE``: everything ``run`` would refuse before solving, and the model
+size it would build."""
 
 from __future__ import annotations
 
@@ -9,33 +10,35 @@ def register(sub) -> None:
     p = sub.add_parser(
         "check",
         help="validate a case and print the model size it would build",
-        description="Validate a case file (no solve) and print the mesh and model size.",
+        description=(
+            "Validate a case file without solving: the same checks as run (sizes, memory, "
+            "mesh, point-mass pinball, harmonic sweep cost), then the model size."
+        ),
     )
     add_case_arguments(p)
+    p.add_argument(
+        "--force", action="store_true", help="skip the memory and sweep-cost guards, as run does"
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    import sys
+
     from fem.case import load_case
-    from fem.model import build_mesh
-    from fem.resources import check_mesh_size
+    from fem.pipeline import prepare
 
     case = load_case(args.case, args.overrides)
-    check_mesh_size(case)
-    if case.mesh.element == "beam":
-        from fem.beam_model import build_beam_model
-
-        model = build_beam_model(case)
-        print(
-            f"{case.name}: valid; beam model with {model.mesh.n_cells} elements, "
-            f"{model.mesh.n_nodes} nodes, {model.n_dofs} DOFs."
-        )
-        return 0
-    mesh = build_mesh(case)
-    n_ref = 1 if case.point_mass is not None else 0
-    n_dofs = 3 * (mesh.n_nodes - mesh.node_sets["fixed"].size) + 6 * n_ref
-    print(
-        f"{case.name}: valid; {case.mesh.element} mesh with {mesh.n_cells} elements, "
-        f"{mesh.n_nodes} nodes, about {n_dofs} DOFs."
+    prepared = prepare(
+        case,
+        force=getattr(args, "force", False),
+        warn=lambda message: print(f"warning: {message}", file=sys.stderr),
     )
+    model = prepared.model
+    print(
+        f"{case.name}: valid; {model.element} model with {model.mesh.n_cells} elements, "
+        f"{model.mesh.n_nodes} nodes, {model.n_dofs} DOFs."
+    )
+    if prepared.sweep is not None:
+        print(f"harmonic sweep: {prepared.sweep.describe()}.")
     return 0

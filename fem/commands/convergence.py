@@ -66,25 +66,12 @@ def run(args: argparse.Namespace) -> int:
     rows = {}
     notes = []
     for el in args.elements:
-        if el == "beam" and not beam_available():
-            notes.append("beam: not available (fem.beam_model is missing)")
-            echo(f"  {notes[-1]}")
-            continue
         rows[el] = refine(args.case, el, steps, args.overrides, echo=echo)
     summary = summarize(rows)
     refs = closed_form(case)
     text = write_report(case.name, rows, summary, refs, out, notes)
     print(text)
     return 0
-
-
-def beam_available() -> bool:
-    """Whether the beam model exists in this install."""
-    try:
-        import fem.beam_model  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 # --------------------------------------------------------------------------- references

@@ -74,10 +74,9 @@ def run(args) -> int:
         from fem.pipeline import analyse
 
         stages["imports"] = time.perf_counter() - t1
-        an = analyse(
-            case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"),
-            on_modal=None if renderings is None else renderings.submit,
-        )  # fmt: skip
+        an = analyse(case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"))
+        if renderings is not None:  # slice h1 replaces this with its render pool
+            renderings.submit(an.model, an.modal)
         t2 = time.perf_counter()
         from fem.io.outputs import write_outputs
         from fem.io.staging import staged_directory

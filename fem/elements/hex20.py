@@ -47,6 +47,19 @@ EDGES = np.array(
 )  # fmt: skip
 REFERENCE_NODES = np.vstack([_CORNERS, 0.5 * (_CORNERS[EDGES[:, 0]] + _CORNERS[EDGES[:, 1]])])
 
+#: the 6 faces as (4 corners as in hex8.FACES, then the 4 edge nodes between them)
+FACES = np.array(
+    [
+        [0, 3, 2, 1, 11, 10, 9, 8],
+        [4, 5, 6, 7, 12, 13, 14, 15],
+        [0, 1, 5, 4, 8, 17, 12, 16],
+        [2, 3, 7, 6, 10, 19, 14, 18],
+        [0, 4, 7, 3, 16, 15, 19, 11],
+        [1, 2, 6, 5, 9, 18, 13, 17],
+    ],
+    dtype=np.int64,
+)
+
 
 def shape_functions(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Values (nq, 20) and reference derivatives (nq, 3, 20) at points ``xi`` (nq, 3)."""

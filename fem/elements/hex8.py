@@ -41,6 +41,12 @@ REFERENCE_NODES = np.array(
     dtype=float,
 )
 
+#: the 6 faces as corner quadruples, ordered with an outward normal (right-handed)
+FACES = np.array(
+    [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [0, 4, 7, 3], [1, 2, 6, 5]],
+    dtype=np.int64,
+)
+
 
 def shape_functions(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Values (nq, 8) and reference derivatives (nq, 3, 8) at points ``xi`` (nq, 3)."""

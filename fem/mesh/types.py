@@ -1,19 +1,8 @@
 """The mesh data type shared by every stage.
 
-Node ordering is VTK/meshio everywhere:
-
-hexahedron (8)::
-
-        7-------6          z
-       /|      /|          |  y
-      4-------5 |          | /
-      | 3-----|-2          |/
-      |/      |/           +----x
-      0-------1
-
-hexahedron20 (20): corners 0-7 as above, then the edge midpoints
-8:(0,1) 9:(1,2) 10:(2,3) 11:(3,0) 12:(4,5) 13:(5,6) 14:(6,7) 15:(7,4)
-16:(0,4) 17:(1,5) 18:(2,6) 19:(3,7).
+Cells list their nodes in VTK/meshio order; each element module draws its cell's order
+(``fem.elements.hex8``, ``fem.elements.hex20``, ``fem.elements.tet10``; see
+:data:`fem.elements.ELEMENTS`).
 """
 
 from __future__ import annotations
@@ -22,7 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-CELL_NODES = {"hexahedron": 8, "hexahedron20": 20, "tetra10": 10}
+from fem.elements import CELL_NODES
+
+__all__ = ["CELL_NODES", "Mesh"]
 
 
 @dataclass(frozen=True)
@@ -35,7 +26,7 @@ class Mesh:
 
     points: np.ndarray  # (n_nodes, 3) float64
     cells: np.ndarray  # (n_cells, nodes_per_cell) int64
-    cell_type: str  # meshio name: "hexahedron" | "hexahedron20" | "tetra10"
+    cell_type: str  # meshio name: "hexahedron" | "hexahedron20" | "tetra10" | "line"
     node_sets: dict[str, np.ndarray] = field(default_factory=dict)
     cell_sets: dict[str, np.ndarray] = field(default_factory=dict)
 
