@@ -155,3 +155,55 @@ def test_l35_modal_and_full_agree_below_08_f1(l35):
     hm = modal_transfer(modal, load, u / G, f, d, R)[:, 0]
     hf = full_transfer(model.K, model.M, load, f, d, R)[:, 0]
     assert np.allclose(np.abs(hm), np.abs(hf), rtol=0.005)
+
+
+def test_every_element_has_its_facts_and_a_registered_builder():
+    from fem.builders import BUILDERS
+    from fem.case import ELEMENTS as CASE_ELEMENTS
+    from fem.elements import ELEMENTS
+
+    assert set(BUILDERS) == set(ELEMENTS) == set(CASE_ELEMENTS)
+    for name, facts in ELEMENTS.items():
+        model_dofs = 6 if name == "beam" else 3
+        assert facts.dofs_per_node == model_dofs
+
+
+def test_the_model_product_does_not_import_its_builders():
+    """No circle: fem.model is the product; the builders import it, never the reverse."""
+    import subprocess
+    import sys
+
+    code = "import sys, fem.model; print('fem.builders' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_beam_and_solid_models_give_the_dofs_per_node_of_their_facts():
+    beam = build_model(load_case(L35, ["mesh.element=beam", "geometry.base=null"]))
+    solid = _coarse([])
+    assert (beam.dofs_per_node, solid.dofs_per_node) == (6, 3)
+    assert beam.reduction.n_full == 6 * beam.mesh.n_nodes + 6
+    assert solid.reduction.n_full == 3 * solid.mesh.n_nodes + 6
+    assert beam.total_mass == pytest.approx(solid.total_mass, rel=1e-12)
+
+
+def test_check_refuses_what_run_refuses_before_solving(capsys):
+    """A pinball that catches no node: check exits 2 naming the key, as run does."""
+    from fem.cli import main
+
+    bad = ["--set", "point_mass.pinball_radius=0.1 mm",
+           "--set", "point_mass.position=[30.5 mm, 0.5 mm, 3 mm]",
+           "--set", "mesh.size=5 mm"]  # fmt: skip
+    assert main(["check", L35, *bad]) == 2
+    err = capsys.readouterr().err
+    assert "point_mass.pinball_radius" in err and "Traceback" not in err
+
+
+def test_check_prints_the_model_size_and_the_sweep_cost(capsys):
+    from fem.cli import main
+
+    assert main(["check", L35, "--set", "mesh.size=5 mm"]) == 0
+    out = capsys.readouterr().out
+    model = build_model(load_case(L35, ["mesh.size=5 mm"]))
+    assert f"{model.n_dofs} DOFs" in out
+    assert "harmonic sweep:" in out

@@ -71,9 +71,15 @@ def test_a_tiny_mesh_size_is_refused_naming_the_size_key() -> None:
 
 
 def test_an_element_larger_than_the_strip_blames_the_mesh_size() -> None:
-    error, _ = _refusal(["mesh.size=25 mm"])  # the strip is 20 mm wide
+    error, _ = _refusal(["mesh.size=40 mm"])  # the strip is 35 mm long
     assert error.key == "mesh.size"
-    assert "geometry.cantilever.width" in str(error)
+    assert "geometry.cantilever.length" in str(error)
+
+
+def test_a_pinball_between_coarse_nodes_blames_the_mesh_size() -> None:
+    error, _ = _refusal(["mesh.size=10 mm", "point_mass.pinball_radius=1 mm"])
+    assert error.key == "mesh.size"
+    assert "larger than the pinball" in str(error)
 
 
 def test_a_ten_million_point_sweep_is_refused_in_milliseconds() -> None:

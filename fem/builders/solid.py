@@ -69,6 +69,18 @@ def coupled_pinball(case, mesh: Mesh) -> np.ndarray:
         candidates = coupling_candidates(mesh, spec.surface)
         where = f"the strip's {spec.surface} face"
     nodes = pinball_nodes(mesh, candidates, position, spec.pinball_radius)
+    nearest = float(np.min(np.linalg.norm(mesh.points[candidates] - position, axis=1)))
+    size = max(case.mesh.size_x or case.mesh.size, case.mesh.size_y or case.mesh.size)
+    coarse = case.mesh.file is None and nearest <= size and spec.pinball_radius < size
+    if nodes.size < 3 and coarse:  # the pinball falls between the nodes: the mesh's fault
+        raise CaseError(
+            "mesh.size",
+            f"the pinball of radius {spec.pinball_radius * 1e3:g} mm around "
+            f"{tuple(round(v * 1e3, 4) for v in position)} mm catches {nodes.size} node(s) of "
+            f"{where} (a distributing or rigid coupling needs three): the {size * 1e3:g} mm "
+            "elements are larger than the pinball; refine mesh.size (or enlarge "
+            "point_mass.pinball_radius).",
+        )
     if nodes.size == 0:
         raise CaseError(
             "point_mass.pinball_radius",
@@ -96,11 +108,9 @@ class SolidBuilder:
         nz = float(spec.thickness_layers)
         nx = division_count(0.0, strip.length, hx)
         ny = division_count(-strip.width / 2, strip.width / 2, hy, (0.0,))
-        spans = (
-            Division(nx, size_x_key, hx, "geometry.cantilever.length", strip.length),
-            Division(ny, size_y_key, hy, "geometry.cantilever.width", strip.width),
-        )
-        divisions = list(spans)
+        along = Division(nx, size_x_key, hx, "geometry.cantilever.length", strip.length)
+        spans = (along,)  # one element across the width is a legitimate (plate-free) model
+        divisions = [along, Division(ny, size_y_key, hy, "geometry.cantilever.width", strip.width)]
         blocks = [(nx, ny, nz)]
         if base is not None:
             nx_base = division_count(-base.length, 0.0, hx)
