@@ -166,16 +166,20 @@ def rigid_body_modes(eigenvalues: np.ndarray, K: sp.spmatrix, M: sp.spmatrix) ->
 
 # --------------------------------------------------------------------------- the sweep
 
-#: measured on the L-35 model (2 cores): a modal-superposition sweep and its outputs
-#: (frf.csv, the Bode and sensitivity figures) cost about this much per frequency
-MODAL_SECONDS_PER_FREQUENCY = 2e-5
-MODAL_BYTES_PER_FREQUENCY = 2e3
-#: a full (direct) complex solve: about 2 s per frequency on the 1 mm L-35 hex20 model
-#: (FULL_REFERENCE_BYTES of complex factor); other models scale with their factor size
-FULL_SECONDS_PER_SOLVE = 2.0
-FULL_REFERENCE_BYTES = 1.0e9
-#: a sweep estimated to take longer than this is refused unless --force
+#: measured on the L-35 model (2 busy cores, 400,000 points): a modal-superposition
+#: sweep with its outputs costs 0.1 ms per grid point (2 s sweep, 27 s frf.csv and the
+#: other tables, 10 s figures), 1.4 KB of memory and 390 bytes of frf.csv
+MODAL_SECONDS_PER_POINT = 1.0e-4
+MODAL_BYTES_PER_POINT = 1.4e3
+OUTPUT_BYTES_PER_POINT = 400.0
+#: a full (direct) complex solve: about 6 s per frequency on the 1 mm L-35 hex20 model
+#: (31k DOFs, 0.39 GB of complex factor; 1.0 s at 2 mm, 0.08 GB; 2 busy cores); other
+#: models scale with their factor size
+FULL_SECONDS_PER_SOLVE = 6.0
+FULL_REFERENCE_BYTES = 0.39e9
+#: refused unless --force: a sweep longer than an hour, or result files beyond 1 GB
 MAX_SWEEP_SECONDS = 3600.0
+MAX_OUTPUT_BYTES = 2.0**30
 #: the band grid of the modal method, the extra log-spaced Bode points, and the
 #: frequencies packed around each mode in range (fem.solve.harmonic.frequency_grid)
 BAND_POINTS, BODE_POINTS, CLUSTER_POINTS_PER_MODE = 400, 300, 13
@@ -186,10 +190,11 @@ class SweepCost:
     """The estimated cost of a harmonic sweep and its outputs (floats: estimates)."""
 
     method: str
-    frequencies: float  # frequencies evaluated (grid, band, Bode, calibration, probes)
+    frequencies: float  # frequencies of the sweep grid (harmonic.points + clustered ones)
     solves: float  # full complex solves (the full method), 0 for modal superposition
-    seconds: float
-    bytes: float
+    seconds: float  # the sweep and writing its tables and figures
+    bytes: float  # memory held
+    output_bytes: float  # result files (frf.csv dominates)
 
     def describe(self) -> str:
         what = (
@@ -197,10 +202,15 @@ class SweepCost:
             if self.solves
             else f"{self.frequencies:.3g} frequencies by modal superposition"
         )
-        return f"{what}, about {_duration(self.seconds)} and {_size(self.bytes)}"
+        return (
+            f"{what}, about {_duration(self.seconds)}, {_size(self.bytes)} of memory and "
+            f"{_size(self.output_bytes)} of files"
+        )
 
 
 def _size(n_bytes: float) -> str:
+    if n_bytes < 2**20:
+        return f"{n_bytes / 2**10:.0f} KB"
     if n_bytes < 2**30:
         return f"{n_bytes / 2**20:.0f} MB"
     return f"{n_bytes / 2**30:.3g} GB"
@@ -227,44 +237,43 @@ def estimate_sweep_cost(case, n_dofs: float, nnz: float) -> SweepCost | None:
     if spec.cluster:
         grid += CLUSTER_POINTS_PER_MODE * case.modal.modes
     extra = len(case.calibration.frequencies_hz) + len(spec.probes)
+    output = OUTPUT_BYTES_PER_POINT * grid
     if spec.method == "modal":
-        frequencies = 2 * grid + BAND_POINTS + BODE_POINTS + extra
         return SweepCost(
-            "modal", frequencies, 0.0, MODAL_SECONDS_PER_FREQUENCY * frequencies,
-            MODAL_BYTES_PER_FREQUENCY * frequencies,
+            "modal", grid, 0.0, MODAL_SECONDS_PER_POINT * grid, MODAL_BYTES_PER_POINT * grid,
+            output,
         )  # fmt: skip
     solves = grid + extra
     factor = factor_bytes(n_dofs, nnz, "pardiso", complex_values=True)
     seconds = FULL_SECONDS_PER_SOLVE * solves * max(factor / FULL_REFERENCE_BYTES, 0.05)
     held = 16.0 * n_dofs * solves  # every solved response is kept until the end
-    return SweepCost("full", solves, solves, seconds, held + factor)
+    return SweepCost("full", grid, solves, seconds, held + factor, output)
 
 
 def check_sweep_cost(case, n_dofs: float, nnz: float, force: bool = False) -> SweepCost | None:
     """CaseError naming harmonic.points when the sweep would take longer than
-    :data:`MAX_SWEEP_SECONDS` or need more memory than is free (unless ``force``)."""
+    :data:`MAX_SWEEP_SECONDS`, need more memory than is free or write more than
+    :data:`MAX_OUTPUT_BYTES` (unless ``force``)."""
     cost = estimate_sweep_cost(case, n_dofs, nnz)
     if cost is None or force or os.environ.get("JERKFEM_FORCE"):
         return cost
     free = available_memory_bytes()
-    too_long = not cost.seconds <= MAX_SWEEP_SECONDS
-    if too_long or not cost.bytes <= 0.85 * free:
-        limit = (
-            f"longer than the {_duration(MAX_SWEEP_SECONDS)} allowed"
-            if too_long
-            else f"more than the {free / 2**30:.1f} GB free"
-        )
-        fix = (
-            "use fewer harmonic.points or harmonic.method: modal"
-            if cost.method == "full"
-            else "use fewer harmonic.points"
-        )
-        raise CaseError(
-            "harmonic.points",
-            f"{case.harmonic.points:.3g} points make a sweep of {cost.describe()}, "
-            f"{limit}; {fix}, or --force to run it anyway.",
-        )
-    return cost
+    if not cost.seconds <= MAX_SWEEP_SECONDS:
+        limit = f"longer than the {_duration(MAX_SWEEP_SECONDS)} allowed"
+    elif not cost.bytes <= 0.85 * free:
+        limit = f"more memory than the {_size(free)} free"
+    elif not cost.output_bytes <= MAX_OUTPUT_BYTES:
+        limit = f"more than the {_size(MAX_OUTPUT_BYTES)} of result files allowed"
+    else:
+        return cost
+    fix = "use fewer harmonic.points"
+    if cost.method == "full":
+        fix += " or harmonic.method: modal"
+    raise CaseError(
+        "harmonic.points",
+        f"{case.harmonic.points:.3g} points make a sweep of {cost.describe()}, {limit}; "
+        f"{fix}, or --force to run it anyway.",
+    )
 
 
 def model_size_estimate(case, extent: MeshExtent) -> tuple[float, float]:

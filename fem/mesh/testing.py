@@ -33,9 +33,9 @@ def distort(mesh: Mesh, amplitude: float, seed: int) -> Mesh:
     corners = mesh.cells[:, :8]
     edge_nodes = corners[:, HEX20_EDGES].reshape(-1, 2)
     edge_len = np.linalg.norm(p[edge_nodes[:, 0]] - p[edge_nodes[:, 1]], axis=1)
-    h = np.full(mesh.n_nodes, np.inf)
-    np.minimum.at(h, edge_nodes[:, 0], edge_len)
-    np.minimum.at(h, edge_nodes[:, 1], edge_len)
+    shortest_edge = np.full(mesh.n_nodes, np.inf)
+    np.minimum.at(shortest_edge, edge_nodes[:, 0], edge_len)
+    np.minimum.at(shortest_edge, edge_nodes[:, 1], edge_len)
 
     movable = np.zeros(mesh.n_nodes, dtype=bool)
     movable[corners.ravel()] = True
@@ -47,7 +47,7 @@ def distort(mesh: Mesh, amplitude: float, seed: int) -> Mesh:
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
     radius = rng.random(idx.size) ** (1.0 / 3.0)
     delta = np.zeros_like(p)
-    delta[idx] = direction * (amplitude * h[idx] * radius)[:, None]
+    delta[idx] = direction * (amplitude * shortest_edge[idx] * radius)[:, None]
 
     new = p + delta
     if mesh.cell_type == "hexahedron20":
