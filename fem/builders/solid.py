@@ -69,18 +69,8 @@ def coupled_pinball(case, mesh: Mesh) -> np.ndarray:
         candidates = coupling_candidates(mesh, spec.surface)
         where = f"the strip's {spec.surface} face"
     nodes = pinball_nodes(mesh, candidates, position, spec.pinball_radius)
-    nearest = float(np.min(np.linalg.norm(mesh.points[candidates] - position, axis=1)))
-    size = max(case.mesh.size_x or case.mesh.size, case.mesh.size_y or case.mesh.size)
-    coarse = case.mesh.file is None and nearest <= size and spec.pinball_radius < size
-    if nodes.size < 3 and coarse:  # the pinball falls between the nodes: the mesh's fault
-        raise CaseError(
-            "mesh.size",
-            f"the pinball of radius {spec.pinball_radius * 1e3:g} mm around "
-            f"{tuple(round(v * 1e3, 4) for v in position)} mm catches {nodes.size} node(s) of "
-            f"{where} (a distributing or rigid coupling needs three): the {size * 1e3:g} mm "
-            "elements are larger than the pinball; refine mesh.size (or enlarge "
-            "point_mass.pinball_radius).",
-        )
+    if nodes.size < 3 and case.mesh.file is None:
+        _refuse_a_pinball_between_nodes(case, mesh, candidates, nodes.size, where)
     if nodes.size == 0:
         raise CaseError(
             "point_mass.pinball_radius",
@@ -89,6 +79,27 @@ def coupled_pinball(case, mesh: Mesh) -> np.ndarray:
             f"{where}; enlarge the radius or move point_mass.position.",
         )
     return nodes
+
+
+def _refuse_a_pinball_between_nodes(
+    case, mesh: Mesh, candidates: np.ndarray, caught: int, where: str
+) -> None:
+    """CaseError naming mesh.size when a pinball near the strip catches fewer than three
+    nodes because the generated elements are larger than it (the mesh's fault, not the
+    radius's)."""
+    spec = case.point_mass
+    position = np.asarray(spec.position, float)
+    nearest = float(np.min(np.linalg.norm(mesh.points[candidates] - position, axis=1)))
+    size = max(case.mesh.size_x or case.mesh.size, case.mesh.size_y or case.mesh.size)
+    if nearest <= size and spec.pinball_radius < size:
+        raise CaseError(
+            "mesh.size",
+            f"the pinball of radius {spec.pinball_radius * 1e3:g} mm around "
+            f"{tuple(round(v * 1e3, 4) for v in position)} mm catches {caught} node(s) of "
+            f"{where} (a distributing or rigid coupling needs three): the {size * 1e3:g} mm "
+            "elements are larger than the pinball; refine mesh.size (or enlarge "
+            "point_mass.pinball_radius).",
+        )
 
 
 @register("hex8", "hex8i", "hex20", "tet10")
