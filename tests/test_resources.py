@@ -76,10 +76,15 @@ def test_an_element_larger_than_the_strip_blames_the_mesh_size() -> None:
     assert "geometry.cantilever.length" in str(error)
 
 
-def test_a_pinball_between_coarse_nodes_blames_the_mesh_size() -> None:
-    error, _ = _refusal(["mesh.size=10 mm", "point_mass.pinball_radius=1 mm"])
+def test_a_pinball_between_elements_wider_than_the_strip_blames_the_mesh_size() -> None:
+    error, _ = _refusal(["mesh.size=25 mm", "point_mass.pinball_radius=1 mm"])  # 20 mm wide
     assert error.key == "mesh.size"
-    assert "larger than the pinball" in str(error)
+    assert "wider than the 20 mm strip" in str(error)
+
+
+def test_a_tiny_pinball_on_a_fine_mesh_still_blames_the_radius() -> None:
+    error, _ = _refusal(["mesh.size=2 mm", "point_mass.pinball_radius=0.01 mm"])
+    assert error.key == "point_mass.pinball_radius"
 
 
 def test_a_ten_million_point_sweep_is_refused_in_milliseconds() -> None:

@@ -84,21 +84,21 @@ def coupled_pinball(case, mesh: Mesh) -> np.ndarray:
 def _refuse_a_pinball_between_nodes(
     case, mesh: Mesh, candidates: np.ndarray, caught: int, where: str
 ) -> None:
-    """CaseError naming mesh.size when a pinball near the strip catches fewer than three
-    nodes because the generated elements are larger than it (the mesh's fault, not the
-    radius's)."""
+    """CaseError naming the element-size key when a pinball near the strip catches fewer
+    than three nodes because the elements are wider than the strip itself (the mesh's
+    fault, not the radius's)."""
     spec = case.point_mass
     position = np.asarray(spec.position, float)
     nearest = float(np.min(np.linalg.norm(mesh.points[candidates] - position, axis=1)))
-    size = max(case.mesh.size_x or case.mesh.size, case.mesh.size_y or case.mesh.size)
-    if nearest <= size and spec.pinball_radius < size:
+    size = case.mesh.size_y or case.mesh.size
+    if size > case.geometry.cantilever.width and nearest <= size:
         raise CaseError(
-            "mesh.size",
+            size_key(case.mesh, "size_y"),
             f"the pinball of radius {spec.pinball_radius * 1e3:g} mm around "
             f"{tuple(round(v * 1e3, 4) for v in position)} mm catches {caught} node(s) of "
             f"{where} (a distributing or rigid coupling needs three): the {size * 1e3:g} mm "
-            "elements are larger than the pinball; refine mesh.size (or enlarge "
-            "point_mass.pinball_radius).",
+            f"elements are wider than the {case.geometry.cantilever.width * 1e3:g} mm strip; "
+            "use a size of at most a quarter of its width.",
         )
 
 
