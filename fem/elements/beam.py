@@ -92,11 +92,12 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit, prange
 
+from fem.elements import ELEMENTS
 from fem.errors import MeshError
 
-CELL_TYPE = "line"
-N_NODES = 2
-DOFS_PER_NODE = 6
+CELL_TYPE = ELEMENTS["beam"].cell_type  # the facts are declared in fem.elements
+N_NODES = ELEMENTS["beam"].nodes_per_cell
+DOFS_PER_NODE = ELEMENTS["beam"].dofs_per_node
 
 
 @dataclass(frozen=True)

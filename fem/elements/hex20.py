@@ -31,10 +31,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from fem.elements import ELEMENTS
 from fem.elements.hex8 import REFERENCE_NODES as _CORNERS
 
-CELL_TYPE = "hexahedron20"
-N_NODES = 20
+CELL_TYPE = ELEMENTS["hex20"].cell_type  # the facts are declared in fem.elements
+N_NODES = ELEMENTS["hex20"].nodes_per_cell
 STIFFNESS_ORDER = 3
 REDUCED_STIFFNESS_ORDER = 2
 MASS_ORDER = 3

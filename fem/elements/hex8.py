@@ -22,8 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 
-CELL_TYPE = "hexahedron"
-N_NODES = 8
+from fem.elements import ELEMENTS
+
+CELL_TYPE = ELEMENTS["hex8"].cell_type  # the facts are declared in fem.elements
+N_NODES = ELEMENTS["hex8"].nodes_per_cell
 STIFFNESS_ORDER = 2
 MASS_ORDER = 2
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from fem.elements import ELEMENTS
 from fem.elements.hex8 import REFERENCE_NODES, shape_functions
 from fem.elements.kernels import (
     add_isotropic_stiffness,
@@ -31,8 +32,8 @@ from fem.elements.kernels import (
     symmetrize_upper,
 )
 
-CELL_TYPE = "hexahedron"
-N_NODES = 8
+CELL_TYPE = ELEMENTS["hex8i"].cell_type  # the facts are declared in fem.elements
+N_NODES = ELEMENTS["hex8i"].nodes_per_cell
 STIFFNESS_ORDER = 2
 MASS_ORDER = 2
 

@@ -40,8 +40,10 @@ from __future__ import annotations
 
 import numpy as np
 
-CELL_TYPE = "tetra10"
-N_NODES = 10
+from fem.elements import ELEMENTS
+
+CELL_TYPE = ELEMENTS["tet10"].cell_type  # the facts are declared in fem.elements
+N_NODES = ELEMENTS["tet10"].nodes_per_cell
 STIFFNESS_ORDER = 2  # polynomial degree of the stiffness rule
 MASS_ORDER = 4  # polynomial degree the mass rule must integrate
 
