@@ -203,7 +203,7 @@ class SweepCost:
             else f"{self.frequencies:.3g} frequencies by modal superposition"
         )
         return (
-            f"{what}, about {_duration(self.seconds)}, {_size(self.bytes)} of memory and "
+            f"{what}, {_duration(self.seconds)}, {_size(self.bytes)} of memory and "
             f"{_size(self.output_bytes)} of files"
         )
 
@@ -220,10 +220,10 @@ def _duration(seconds: float) -> str:
     if seconds < 1:
         return "under a second"
     if seconds < 120:
-        return f"{seconds:.0f} s"
+        return f"about {seconds:.0f} s"
     if seconds < 7200:
-        return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.3g} h"
+        return f"about {seconds / 60:.0f} min"
+    return f"about {seconds / 3600:.3g} h"
 
 
 def estimate_sweep_cost(case, n_dofs: float, nnz: float) -> SweepCost | None:
@@ -259,7 +259,7 @@ def check_sweep_cost(case, n_dofs: float, nnz: float, force: bool = False) -> Sw
         return cost
     free = available_memory_bytes()
     if not cost.seconds <= MAX_SWEEP_SECONDS:
-        limit = f"longer than the {_duration(MAX_SWEEP_SECONDS)} allowed"
+        limit = f"longer than the {MAX_SWEEP_SECONDS / 60:.0f} min allowed"
     elif not cost.bytes <= 0.85 * free:
         limit = f"more memory than the {_size(free)} free"
     elif not cost.output_bytes <= MAX_OUTPUT_BYTES:
