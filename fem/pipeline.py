@@ -13,6 +13,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
@@ -42,6 +43,9 @@ from fem.solve.harmonic import DampingModel, frequency_grid, full_transfer, moda
 from fem.solve.linalg import choose_backend, factorize
 from fem.solve.modal import ModalResult, factor_shifted, solve_modal
 from fem.solve.static import solve_static, solve_static_shifted
+
+if TYPE_CHECKING:
+    from fem.case import Case
 
 DEG = 180.0 / np.pi
 
@@ -94,7 +98,7 @@ class HarmonicResult:
 class Prepared:
     """Everything decided before the first solve: the model and what it will cost."""
 
-    case: object
+    case: Case
     model: Model
     mesh_extent: MeshExtent | None  # the generated mesh's estimate (None: a mesh file)
     shift: float | None  # the modal shift sigma, (rad/s)^2, or None for the default
@@ -109,7 +113,7 @@ class Prepared:
 class Analysis:
     """The results of a case, as the output layer and the reports read them."""
 
-    case: object
+    case: Case
     model: Model
     modal: ModalResult
     static: StaticResult
@@ -181,7 +185,7 @@ def closed_form_references(case, modal: ModalResult | None = None) -> dict:
 
 
 def prepare(
-    case, *, force: bool = False, warn: Echo | None = None, echo: Echo | None = None
+    case: Case, *, force: bool = False, warn: Echo | None = None, echo: Echo | None = None
 ) -> Prepared:
     """Everything decidable without solving, by the same code ``jerkfem check`` and
     :func:`analyse` run: the mesh-size guard, the mesh and the model (pinball selection
@@ -221,7 +225,7 @@ def prepare(
 
 
 def analyse(
-    case,
+    case: Case,
     *,
     echo: Echo | None = None,
     warn: Echo | None = None,
@@ -298,7 +302,7 @@ def _probe_frequencies(probes, modal: ModalResult) -> list[float]:
 
 
 def harmonic_sweep(
-    case,
+    case: Case,
     model: Model,
     modal: ModalResult,
     load: np.ndarray,
