@@ -116,3 +116,18 @@ def test_rayleigh_fit_gives_ratio_at_both_frequencies():
     z = d.modal_ratios(w)
     assert z[:2] == pytest.approx([0.02, 0.02], rel=1e-12)
     assert z[2] < 0.02
+
+
+def test_analyse_says_the_full_sweep_cost_before_it_starts():
+    """One line with the estimate, printed before the sweep stage begins."""
+    from fem.case import load_case
+    from fem.pipeline import analyse
+
+    overrides = ["harmonic.method=full", "harmonic.points=5", "harmonic.cluster=false"]
+    case = load_case("cases/l35.yaml", ["mesh.element=beam", *overrides])
+    lines: list[str] = []
+    analysis = analyse(case, echo=lines.append, progress=False)
+    estimate = next(i for i, s in enumerate(lines) if "full complex solves" in s)
+    assert lines[estimate + 1] == "  harmonic sweep ..."
+    assert "12 full complex solves" in lines[estimate]  # 5 + 4 calibration + 3 probes
+    assert analysis.harmonic is not None and analysis.harmonic.method == "full"

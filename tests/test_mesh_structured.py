@@ -172,6 +172,26 @@ def test_edges_rejects_bad_input() -> None:
         edges(0.0, 1.0, 0.1, fixed=(1.5,))
 
 
+def test_division_count_stays_a_float_for_absurd_ratios() -> None:
+    """1e21 elements: counted in floating point, refused before any array is made."""
+    from fem.mesh.grid import division_count
+
+    assert division_count(0.0, 1.0, 0.25) == 4.0
+    assert division_count(0.0, 1.0, 0.25, (0.1,)) == 5.0
+    assert division_count(0.0, 1e18, 1e-3) == pytest.approx(1e21)
+    with pytest.raises(MeshError, match="would make 1e\\+21 of them"):
+        edges(0.0, 1e18, 1e-3)
+
+
+def test_boundary_nodes_are_every_node_of_a_single_cell_and_none_inside() -> None:
+    one = box_mesh(1.0, 1.0, 1.0, 1, 1, 1, "hex20")
+    assert boundary_nodes(one).size == one.n_nodes
+    grid = box_mesh(1.0, 1.0, 1.0, 3, 3, 3, "hex8")
+    inner = np.flatnonzero(np.all((grid.points > 0.1) & (grid.points < 0.9), axis=1))
+    assert inner.size == 8 and not np.isin(inner, boundary_nodes(grid)).any()
+    assert boundary_nodes(grid).size == grid.n_nodes - 8
+
+
 # --------------------------------------------------------------------------- grids and boxes
 @pytest.mark.parametrize("element", ["hex8", "hex20"])
 def test_box_counts_sets_and_volume(element: str) -> None:
