@@ -6,7 +6,7 @@ Run from the repository root::
         [--full-frequencies 3] [--backends superlu pardiso mumps]
 
 1. **Modal sweep overhead**: on the L-35 mesh, the time of the whole harmonic stage of
-   ``jerkfem run`` (``fem.pipeline._harmonic``: a ``--points`` frequency grid plus the
+   ``jerkfem run`` (``fem.pipeline.harmonic_sweep``: a ``--points`` frequency grid plus the
    clustered points, 9 acceleration levels, the sensitivity band, the calibration points
    and the full-field probes) relative to the modal solve it reuses (factorization of
    K - sigma M + six-mode eigsh). Aim: under 5 % extra.

@@ -19,7 +19,10 @@ import numpy as np
 import scipy.sparse as sp
 from tqdm import tqdm
 
+from fem import closed_forms
 from fem.builders import MeshExtent, build_model, builder_for
+from fem.closed_forms import ClosedForms
+from fem.constants import RAD_TO_DEG
 from fem.errors import ModelError
 from fem.model import AXES, Model
 from fem.resources import (
@@ -47,7 +50,6 @@ from fem.solve.static import solve_static, solve_static_shifted
 if TYPE_CHECKING:
     from fem.case import Case
 
-DEG = 180.0 / np.pi
 
 Echo = Callable[[str], None]
 
@@ -118,7 +120,7 @@ class Analysis:
     modal: ModalResult
     static: StaticResult
     harmonic: HarmonicResult | None
-    references: dict
+    closed_forms: ClosedForms
     timings: dict[str, float] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
 
@@ -133,55 +135,6 @@ def damping_model(spec) -> DampingModel:
     if spec.fit_frequencies_hz is not None:
         return DampingModel.rayleigh_fit(spec.ratio, *spec.fit_frequencies_hz)
     return DampingModel("rayleigh", alpha=spec.alpha or 0.0, beta=spec.beta or 0.0)
-
-
-def closed_form_references(case, modal: ModalResult | None = None) -> dict:
-    """The paper's formulas and exact beam solutions for the case's strip and mass."""
-    from fem import analytic  # scipy.optimize: 0.15 s to import, needed only here
-
-    s = case.geometry.cantilever
-    mat = case.material
-    EI = mat.youngs_modulus * analytic.rectangle_second_moment(s.width, s.thickness)
-    mu = mat.density * s.width * s.thickness
-    pm = case.point_mass
-    m1 = pm.mass if pm else 0.0
-    a = float(np.clip(pm.position[0], 1e-9 * s.length, s.length)) if pm else s.length
-    ref: dict = {"EI_N_m2": EI, "strip_mass_kg": mu * s.length, "mass_position_mm": a * 1e3}
-    ref["f1_hz_eq26_as_printed"] = analytic.eq26_frequency_hz(
-        s.length, s.width, s.thickness, mat.youngs_modulus, mat.density, m1
-    )
-    if pm and a < s.length:
-        ref["f1_hz_eq26_as_tabulated"] = analytic.eq26_as_tabulated_hz(
-            s.length, s.width, s.thickness, mat.youngs_modulus, mat.density, m1,
-            mass_offset_from_tip=s.length - a,
-        )  # fmt: skip
-    ref["f1_hz_euler_bernoulli"] = analytic.cantilever_point_mass_frequency_hz(
-        s.length, EI, mu, m1, a
-    )
-    ref["f1_hz_euler_bernoulli_mass_at_tip"] = analytic.cantilever_point_mass_frequency_hz(
-        s.length, EI, mu, m1, s.length
-    )
-    ref["f1_hz_euler_bernoulli_plate_modulus"] = analytic.cantilever_point_mass_frequency_hz(
-        s.length, EI / (1 - mat.poisson_ratio**2), mu, m1, a
-    )
-    ref["f1_hz_rayleigh"] = analytic.rayleigh_point_mass_frequency_hz(s.length, EI, mu, m1, a)
-    g = G_ACCEL
-    ref["eq9_tip_rotation_deg_per_G"] = (
-        abs(analytic.eq9_tip_rotation(s.length, EI, m1, mu * s.length, g)) * DEG
-    )
-    ref["eq10_tip_deflection_mm_per_G"] = (
-        abs(analytic.eq10_tip_deflection(s.length, EI, m1, mu * s.length, g)) * 1e3
-    )
-    ref["beam_tip_deflection_mm_per_G"] = (
-        abs(analytic.static_deflection(s.length, s.length, EI, mu, m1, a, g)) * 1e3
-    )
-    ref["beam_rotation_at_mass_deg_per_G"] = (
-        abs(analytic.static_slope(a, s.length, EI, mu, m1, a, g)) * DEG
-    )
-    # Eq. 23 low-frequency S_j = static rotation per unit jerk: theta per G, in deg/s per G/s
-    ref["eq23_S_j_deg_s_per_G_s_mass_at_tip"] = ref["eq9_tip_rotation_deg_per_G"]
-    ref["eq23_S_j_deg_s_per_G_s_mass_at_position"] = ref["beam_rotation_at_mass_deg_per_G"]
-    return ref
 
 
 def prepare(
@@ -283,10 +236,10 @@ def analyse(
             "harmonic sweep", harmonic_sweep, case, model, modal, load_unit, static_unit,
             progress,
         )  # fmt: skip
-    references = stages.run("closed forms", closed_form_references, case, modal)
+    forms = stages.run("closed forms", closed_forms.evaluate, case)
     return Analysis(
         case=case, model=model, modal=modal, static=static, harmonic=harmonic,
-        references=references, timings=stages.times, warnings=prepared.warnings,
+        closed_forms=forms, timings=stages.times, warnings=prepared.warnings,
     )  # fmt: skip
 
 
@@ -361,7 +314,7 @@ def harmonic_sweep(
 
     resp = transfer(freqs)
     tip_pa, theta_pa = resp[:, 0], resp[:, 1]
-    gyro_mV = case.sensor.gyro_sensitivity * (np.pi / 180.0) * 1e3  # V/(rad/s) -> mV/(deg/s)
+    gyro_mV = case.sensor.gyro_sensitivity / RAD_TO_DEG * 1e3  # V/(rad/s) -> mV/(deg/s)
     sens = sensitivities(freqs, theta_pa, gyro_mV)
     bode = sens
     if spec.method == "modal":
@@ -374,7 +327,7 @@ def harmonic_sweep(
     imax = int(np.argmax(band_sens.S_j_deg_s_per_G_s))
     cal_resp = transfer(cal_f)[:, 1]
     cal_sens = sensitivities(cal_f, cal_resp, gyro_mV)
-    gyro_range_deg_s = case.sensor.gyro_range * 180.0 / np.pi
+    gyro_range_deg_s = case.sensor.gyro_range * RAD_TO_DEG
     cal = calibration_curve(
         cal_f, np.asarray(case.calibration.accelerations) / G_ACCEL, cal_sens.S_j_deg_s_per_G_s,
         gyro_mV, gyro_range_deg_s, float(band_sens.S_j_deg_s_per_G_s[imax]),
@@ -388,7 +341,7 @@ def harmonic_sweep(
         q = probe_full[k]
         tip_amp = abs(complex(model.read(names[0], q)))
         theta = complex(model.read(names[1], q))
-        omega_amp = 2 * np.pi * f * abs(theta) * DEG
+        omega_amp = 2 * np.pi * f * abs(theta) * RAD_TO_DEG
         probe_fields[f] = model.node_displacements(q) * G_ACCEL
         for level in levels:
             probe_rows.append(
@@ -398,7 +351,7 @@ def harmonic_sweep(
                     "acceleration_g": level / G_ACCEL,
                     "tip_deflection_mm": tip_amp * level * 1e3,
                     "angular_velocity_deg_s": omega_amp * level,
-                    "rotation_deg": abs(theta) * level * DEG,
+                    "rotation_deg": abs(theta) * level * RAD_TO_DEG,
                 }
             )
     return HarmonicResult(
