@@ -31,7 +31,7 @@ def run(args) -> int:
     case = load_case(args.case, args.overrides)
     prepared = prepare(
         case,
-        force=getattr(args, "force", False),
+        force=args.force,
         warn=lambda message: print(f"warning: {message}", file=sys.stderr),
     )
     model = prepared.model
