@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-G_ACCEL = 9.80665  # m/s^2 per G
-DEG = 180.0 / np.pi
+from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
+
+G_ACCEL = STANDARD_GRAVITY  # m/s^2 per G (the name other modules import from here)
 
 
 @dataclass(frozen=True)
@@ -40,8 +41,8 @@ def sensitivities(
     w = 2 * np.pi * np.asarray(freq_hz, float)
     theta_per_G = np.asarray(theta_per_accel) * G_ACCEL
     omega_per_G = 1j * w * theta_per_G
-    s_j = np.abs(theta_per_G) * DEG
-    s_a = np.abs(omega_per_G) * DEG
+    s_j = np.abs(theta_per_G) * RAD_TO_DEG
+    s_a = np.abs(omega_per_G) * RAD_TO_DEG
     phase_j = np.angle(theta_per_G, deg=True)
     phase_a = np.angle(omega_per_G, deg=True)
     phase_a = np.where(w > 0, phase_a, phase_j + 90.0)

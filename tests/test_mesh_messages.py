@@ -312,7 +312,7 @@ def test_a_flat_cell_of_a_hex8i_file_is_one_sentence_naming_the_file(tmp_path, c
 
 
 def test_a_generated_mesh_names_cells_by_index() -> None:
-    from fem.mesh.structured import box_mesh
+    from fem.mesh.grid import box_mesh
 
     mesh = box_mesh(2.0, 1.0, 1.0, 2, 1, 1, "hexahedron")
     points = mesh.points.copy()
@@ -395,8 +395,8 @@ def test_abaqus_elements_continued_on_a_second_line_read_the_same(tmp_path) -> N
 def test_degenerate_cells_agrees_with_numpy_determinants(cell_type) -> None:
     from fem.elements import hex8, hex20
     from fem.elements.quadrature import gauss_legendre_hex
+    from fem.mesh.grid import box_mesh
     from fem.mesh.quality import degenerate_cells
-    from fem.mesh.structured import box_mesh
 
     module = hex20 if cell_type == "hexahedron20" else hex8
     grid = box_mesh(1.0, 1.0, 1.0, 5, 5, 5, cell_type)

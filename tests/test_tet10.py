@@ -18,7 +18,7 @@ from fem.errors import MeshError
 from fem.mesh import Mesh
 from fem.mesh.quality import cell_volumes, min_jacobian_ratio
 from fem.mesh.read import read_mesh
-from fem.mesh.roles import surface_nodes
+from fem.mesh.topology import boundary_nodes as surface_nodes
 from fem.solve.modal import solve_modal
 
 # --------------------------------------------------------------------------- meshes

@@ -31,10 +31,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from fem.elements import ELEMENTS
 from fem.elements.hex8 import REFERENCE_NODES as _CORNERS
 
-CELL_TYPE = "hexahedron20"
-N_NODES = 20
+CELL_TYPE = ELEMENTS["hex20"].cell_type  # the facts are declared in fem.elements
+N_NODES = ELEMENTS["hex20"].nodes_per_cell
 STIFFNESS_ORDER = 3
 REDUCED_STIFFNESS_ORDER = 2
 MASS_ORDER = 3
@@ -46,6 +47,19 @@ EDGES = np.array(
     dtype=np.int64,
 )  # fmt: skip
 REFERENCE_NODES = np.vstack([_CORNERS, 0.5 * (_CORNERS[EDGES[:, 0]] + _CORNERS[EDGES[:, 1]])])
+
+#: the 6 faces as (4 corners as in hex8.FACES, then the 4 edge nodes between them)
+FACES = np.array(
+    [
+        [0, 3, 2, 1, 11, 10, 9, 8],
+        [4, 5, 6, 7, 12, 13, 14, 15],
+        [0, 1, 5, 4, 8, 17, 12, 16],
+        [2, 3, 7, 6, 10, 19, 14, 18],
+        [0, 4, 7, 3, 16, 15, 19, 11],
+        [1, 2, 6, 5, 9, 18, 13, 17],
+    ],
+    dtype=np.int64,
+)
 
 
 def shape_functions(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

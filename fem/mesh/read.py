@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from fem.elements import hex20, tet10
+from fem.elements import ELEMENTS, hex20, tet10
 from fem.errors import MeshError
 from fem.mesh.file_text import FileNumbers, NotThisFormat, scan_file
 from fem.mesh.quality import name_cells
@@ -64,10 +64,7 @@ class CellTypeError(MeshError):
 
 #: case element -> the meshio volume cell type it needs
 ELEMENT_CELL_TYPE: dict[str, str] = {
-    "hex8": "hexahedron",
-    "hex8i": "hexahedron",
-    "hex20": "hexahedron20",
-    "tet10": "tetra10",
+    name: facts.cell_type for name, facts in ELEMENTS.items() if facts.importable
 }
 
 _DESCRIPTION = {

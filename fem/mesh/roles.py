@@ -16,30 +16,10 @@ import numpy as np
 
 from fem.errors import MeshError
 from fem.mesh.quality import name_cells
+from fem.mesh.topology import boundary_nodes
 from fem.mesh.types import Mesh
 
-__all__ = ["ROLES", "SelectionError", "resolve_roles", "surface_nodes"]
-
-#: the faces of each volume cell type: (corner nodes, all face nodes), VTK order
-_FACES = {
-    "hexahedron": np.array(
-        [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [0, 4, 7, 3], [1, 2, 6, 5]]
-    ),
-    "hexahedron20": np.array(
-        [
-            [0, 3, 2, 1, 11, 10, 9, 8],
-            [4, 5, 6, 7, 12, 13, 14, 15],
-            [0, 1, 5, 4, 8, 17, 12, 16],
-            [2, 3, 7, 6, 10, 19, 14, 18],
-            [0, 4, 7, 3, 16, 15, 19, 11],
-            [1, 2, 6, 5, 9, 18, 13, 17],
-        ]
-    ),
-    "tetra10": np.array(
-        [[0, 2, 1, 6, 5, 4], [0, 1, 3, 4, 8, 7], [1, 2, 3, 5, 9, 8], [0, 3, 2, 7, 9, 6]]
-    ),
-}
-_FACE_CORNERS = {"hexahedron": 4, "hexahedron20": 4, "tetra10": 3}
+__all__ = ["ROLES", "SelectionError", "resolve_roles"]
 
 #: case roles -> what they select
 ROLES: dict[str, str] = {
@@ -62,18 +42,6 @@ class SelectionError(MeshError):
 
 
 # --------------------------------------------------------------------------- surfaces
-
-
-def surface_nodes(mesh: Mesh) -> np.ndarray:
-    """Sorted indices of the nodes on the boundary (faces used by one cell only),
-    including the midside nodes of quadratic cells."""
-    faces = _FACES[mesh.cell_type]
-    nc = _FACE_CORNERS[mesh.cell_type]
-    all_faces = mesh.cells[:, faces].reshape(-1, faces.shape[1])
-    key = np.sort(all_faces[:, :nc], axis=1)
-    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    outer = counts[inverse.ravel()] == 1
-    return np.unique(all_faces[outer].ravel()).astype(np.int64)
 
 
 # --------------------------------------------------------------------------- roles
@@ -106,7 +74,7 @@ def resolve_roles(
             parts = [_select_cells(mesh, s, source) for s in selectors]
             cell_sets[role] = np.unique(np.concatenate(parts)).astype(np.int64)
     if "coupling" not in node_sets:
-        node_sets["coupling"] = surface_nodes(mesh)
+        node_sets["coupling"] = boundary_nodes(mesh)
     if "strip" in cell_sets and "base" in cell_sets:
         both = np.intersect1d(cell_sets["strip"], cell_sets["base"])
         if both.size:
