@@ -136,7 +136,7 @@ def test_yaml_garbage_is_one_sentence(tmp_path, capsys):
 
 @pytest.mark.parametrize(
     ("override", "needle"),
-    [("mesh.size=1e-6", "mesh.size"), ("geometry.cantilever.length=35", "GB")],
+    [("mesh.size=1e-6", "mesh.size"), ("geometry.cantilever.length=35", "cantilever.length")],
 )
 def test_absurd_model_sizes_are_refused_before_meshing(tmp_path, capsys, override, needle):
     """A bare number is SI: 'length: 35' is 35 m. The estimate stops it in milliseconds."""

@@ -1,0 +1,115 @@
+"""The validated case file (:class:`fem.case.schema.CaseFile`) -> the frozen dataclasses."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+from fem.case.model import (
+    DEFAULT_ACCELERATIONS,
+    BaseBlock,
+    CalibrationSpec,
+    Case,
+    Damping,
+    Geometry,
+    HarmonicSpec,
+    Material,
+    MeshSpec,
+    ModalSpec,
+    OutputSpec,
+    PointMass,
+    SensorSpec,
+    StaticSpec,
+    Strip,
+)
+from fem.case.schema import (
+    CaseFile,
+    DampingSection,
+    HarmonicSection,
+    MaterialSection,
+    MeshSection,
+    PointMassSection,
+)
+
+
+def _material(m: MaterialSection) -> Material:
+    return Material(m.youngs_modulus, m.poisson_ratio, m.density)
+
+
+def _point_mass(m: PointMassSection | None) -> PointMass | None:
+    if m is None:
+        return None
+    return PointMass(
+        mass=m.mass, position=m.position, inertia=m.inertia, pinball_radius=m.pinball_radius,
+        coupling=m.coupling, surface=m.surface,
+    )  # fmt: skip
+
+
+def _mesh(m: MeshSection) -> MeshSpec:
+    def sized(value: float | None) -> float | None:
+        return m.size if value is None else value
+
+    by_file = m.file is not None and m.element != "beam"
+    return MeshSpec(
+        element=m.element, size=m.size, size_x=sized(m.size_x), size_y=sized(m.size_y),
+        thickness_layers=m.thickness_layers, base_size=sized(m.base_size), file=m.file,
+        unit=m.unit if by_file else 1.0, sets=m.sets if by_file else (),
+    )  # fmt: skip
+
+
+def _damping(m: DampingSection) -> Damping:
+    if m.structural is not None:
+        return Damping("structural", structural=m.structural)
+    if m.ratio is not None:
+        return Damping("ratio", ratio=m.ratio)
+    r = m.rayleigh
+    if r.ratio is None:
+        return Damping("rayleigh", alpha=r.alpha or 0.0, beta=r.beta or 0.0)
+    f1, f2 = r.frequencies
+    w1, w2 = 2 * math.pi * f1, 2 * math.pi * f2
+    return Damping(
+        "rayleigh", ratio=r.ratio, alpha=2 * r.ratio * w1 * w2 / (w1 + w2),
+        beta=2 * r.ratio / (w1 + w2), fit_frequencies_hz=(f1, f2),
+    )  # fmt: skip
+
+
+def _harmonic(m: HarmonicSection | None) -> HarmonicSpec | None:
+    if m is None:
+        return None
+    return HarmonicSpec(
+        range_hz=m.range, points=m.points, cluster=m.cluster, method=m.method,
+        direction=m.direction, accelerations=m.accelerations, damping=_damping(m.damping),
+        probes=m.probes,
+    )  # fmt: skip
+
+
+def build_case(m: CaseFile, raw: dict, source: str) -> Case:
+    """The :class:`Case` of a validated case file; ``raw`` is kept for echoing."""
+    geometry = m.geometry
+    c, b = geometry.cantilever, geometry.base
+    material = _material(m.material)
+    harmonic = _harmonic(m.harmonic)
+    gyro = m.sensor.gyroscope
+    calibration_levels = m.calibration.accelerations
+    if calibration_levels is None:
+        calibration_levels = harmonic.accelerations if harmonic else DEFAULT_ACCELERATIONS
+    return Case(
+        name=m.name,
+        geometry=Geometry(
+            Strip(c.length, c.width, c.thickness),
+            None if b is None else BaseBlock(b.length, b.width, b.height),
+        ),
+        material=material,
+        base_material=material if m.base_material is None else _material(m.base_material),
+        point_mass=_point_mass(m.point_mass),
+        mesh=_mesh(m.mesh),
+        modal=ModalSpec(m.modal.modes, m.modal.shift),
+        static=StaticSpec(m.static.acceleration),
+        harmonic=harmonic,
+        sensor=SensorSpec(gyro.sensitivity, gyro.range, gyro.axis, m.sensor.band),
+        calibration=CalibrationSpec(m.calibration.frequencies, calibration_levels),
+        output=OutputSpec(m.output.vtu, m.output.plots, m.output.render, m.output.render_modes),
+        reference=m.reference,
+        source=source,
+        raw=copy.deepcopy(raw),
+    )

@@ -1,0 +1,540 @@
+"""The case schema: pydantic models of the case file, one per section, as the user writes it.
+
+Every key of a case file is a field here, with its type (:mod:`fem.case.fields`: the unit
+it takes and its plausible range) and its default.  The models refuse unknown keys (with
+a "did you mean" and the allowed keys), report missing required ones, and treat an
+optional key given as ``null`` as omitted.  :func:`validate_case` returns the validated
+:class:`CaseFile` or raises one :class:`~fem.errors.CaseError` whose key is the dotted
+path the user wrote (``point_mass.position[2]``); :mod:`fem.case.build` turns the result
+into the frozen dataclasses the rest of jerkfem reads, and :mod:`fem.case.checks` checks
+what relates one key to another.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic_core import PydanticCustomError
+
+from fem.case.fields import (
+    ERROR_TYPE,
+    Checked,
+    Choice,
+    Count,
+    Flag,
+    FrequencyPair,
+    PositiveFrequencyPair,
+    Quantity,
+    QuantityList,
+    Text,
+    damping_ratio,
+    fail,
+    items_of,
+    quantity_value,
+    sub_key,
+)
+from fem.case.model import (
+    AXES,
+    CELL_ROLES,
+    COUPLINGS,
+    DEFAULT_ACCELERATIONS,
+    DEFAULT_CALIBRATION_HZ,
+    DEFAULT_PROBES,
+    ELEMENTS,
+    METHODS,
+    REFERENCES,
+    SET_ROLES,
+    SURFACES,
+    SetSelector,
+)
+from fem.case.overrides import join
+from fem.errors import CaseError
+from fem.units import shown
+
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,99}")
+_MODE_REF = re.compile(r"mode_(\d+)")
+_PLANE = re.compile(r"\s*([xyzXYZ])\s*=\s*(\S.*?)\s*")
+_NUMBER = re.compile(r"\s*[-+]?\s*(\d|\.\d)")
+
+Length = Quantity("length", "length", "positive")
+Coordinate = Quantity("length", "coordinate")
+Frequency = Quantity("frequency", "frequency", "non_negative")
+Accelerations = QuantityList(
+    "acceleration", "acceleration", "accelerations such as [0.1 G, 1 G]", "positive"
+)
+
+
+class Section(BaseModel):
+    """A mapping of the case file: only its declared keys; ``null`` means "omitted"."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _as_mapping(cls, data: Any) -> Any:
+        allowed = tuple(cls.model_fields)
+        if not isinstance(data, dict):
+            fail(f"expected a mapping with keys {', '.join(allowed)}, got {shown(data)}.")
+        for name in data:
+            if not isinstance(name, str) or name not in allowed:
+                close = difflib.get_close_matches(str(name), allowed, n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                fail(
+                    f"unknown key{hint}; allowed here: {', '.join(allowed)}.",
+                    join("", name if isinstance(name, str) else shown(name)),
+                )
+        for name, info in cls.model_fields.items():
+            if info.is_required() and name not in data:
+                where = cls.where or "the top level"
+                fail(f"required key is missing; add it to {where}.", name)
+        return {k: v for k, v in data.items() if v is not None or cls.model_fields[k].is_required()}
+
+    where: ClassVar[str] = ""
+    """The section's key path, for "add it to ..." (set on each section)."""
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+class Cantilever(Section):
+    where: ClassVar[str] = "geometry.cantilever"
+    length: Length
+    width: Length
+    thickness: Length
+
+
+class Base(Section):
+    where: ClassVar[str] = "geometry.base"
+    length: Length
+    width: Length
+    height: Length
+
+
+class GeometrySection(Section):
+    where: ClassVar[str] = "geometry"
+    cantilever: Cantilever
+    base: Base | None = None
+
+
+def _poisson_ratio(value: Any) -> float:
+    x = quantity_value(value, "dimensionless", None)
+    if not -1 < x < 0.5:
+        fail(f"must lie strictly between -1 and 0.5, got {shown(value)}.")
+    return x
+
+
+class MaterialSection(Section):
+    where: ClassVar[str] = "material"
+    youngs_modulus: Quantity("pressure", "youngs_modulus", "positive")
+    poisson_ratio: Checked(_poisson_ratio, float)
+    density: Quantity("density", "density", "positive")
+
+
+class PointMassSection(Section):
+    where: ClassVar[str] = "point_mass"
+    mass: Quantity("mass", "mass", "positive")
+    position: QuantityList("length", "coordinate", "lengths [x, y, z]", length=3)
+    inertia: (
+        QuantityList("inertia", "inertia", "moments of inertia [Ixx, Iyy, Izz]", "non_negative", 3)
+        | None
+    ) = None
+    pinball_radius: Length
+    coupling: Choice(COUPLINGS) = "distributing"
+    surface: Choice(SURFACES) = "top"
+
+
+# --------------------------------------------------------------------------- mesh
+
+
+class SelectorSection(Section):
+    where: ClassVar[str] = "the selector"
+    plane: Any = None
+    box: Any = None
+    point: Any = None
+    tolerance: Quantity("length", "tolerance", "positive") | None = None
+
+
+def _selector(value: Any, key: str, role: str) -> SetSelector:
+    """A set name (string; an integer is a gmsh physical tag) or {plane|box|point: ...};
+    ``key`` is the selector's full key path (stored for the mesh layer's messages)."""
+    example = (
+        "a cell set name such as STRIP or {box: [xmin, ymin, zmin, xmax, ymax, zmax]}"
+        if role in CELL_ROLES
+        else "a set name such as FIXED, {plane: 'x = 0'}, {box: [...]} or {point: [x, y, z]}"
+    )
+    if isinstance(value, int) and not isinstance(value, bool):
+        value = str(value)
+    if isinstance(value, str):
+        if not value.strip():
+            fail(f"expected {example}, got an empty string.")
+        return SetSelector(key=key, kind="name", text=repr(value), name=value)
+    if not isinstance(value, dict):
+        fail(f"expected {example}, got {shown(value)}.")
+    m = below("", SelectorSection.model_validate, value)
+    kinds = [k for k in ("plane", "box", "point") if getattr(m, k) is not None]
+    if len(kinds) != 1:
+        fail(f"give exactly one of plane, box or point, got {', '.join(kinds) or 'none'}.")
+    kind = kinds[0]
+    if role in CELL_ROLES and kind != "box":
+        fail(f"mesh.sets.{role} selects cells, and a {kind} selects nodes; give {example}.", kind)
+    raw = getattr(m, kind)
+    if kind == "plane":
+        match = _PLANE.fullmatch(raw) if isinstance(raw, str) else None
+        if match is None:
+            fail(f"expected a plane such as 'x = 0' or 'z = -9.75 mm', got {shown(raw)}.", kind)
+        axis = "xyz".index(match.group(1).lower())
+        rhs = match.group(2)
+        try:  # a plain zero needs no unit ('x = 0'); any other number does
+            zero = float(rhs) == 0.0
+        except ValueError:
+            zero = False
+        coordinate = 0.0 if zero else quantity_value(rhs, "length", "coordinate", sub=kind)
+        return SetSelector(
+            key=key, kind="plane", text=f"{{plane: {shown(raw)}}}", axis=axis,
+            value=coordinate, tolerance=m.tolerance,
+        )  # fmt: skip
+    n = 6 if kind == "box" else 3
+    what = "lengths [xmin, ymin, zmin, xmax, ymax, zmax]" if n == 6 else "lengths [x, y, z]"
+    items = below(kind, items_of, raw, what, n)
+    values = tuple(
+        quantity_value(x, "length", "coordinate", sub=sub_key(kind, i)) for i, x in enumerate(items)
+    )
+    text = f"{{{kind}: [{', '.join(str(x) for x in items)}]}}"
+    if kind == "point":
+        return SetSelector(key=key, kind="point", text=text, point=values, tolerance=m.tolerance)
+    for d in range(3):
+        if values[d] > values[d + 3]:
+            fail(
+                f"the {'xyz'[d]} range of the box runs backwards ({shown(items[d])} > "
+                f"{shown(items[d + 3])}); give [xmin, ymin, zmin, xmax, ymax, zmax].",
+                kind,
+            )
+    return SetSelector(key=key, kind="box", text=text, box=values, tolerance=m.tolerance)
+
+
+def below(where: str, function: Any, *args: Any) -> Any:
+    """``function(*args)``, with the location of any error it raises moved below ``where``
+    (a key path relative to the field being validated)."""
+    try:
+        return function(*args)
+    except ValidationError as err:
+        first = err.errors(include_url=False)[0]
+        message, sub = _message_of(first), key_of(first)
+    except PydanticCustomError as err:
+        if err.type != ERROR_TYPE:
+            raise
+        message, sub = err.context["message"], err.context["sub"]
+    fail(message, where + ("" if not sub or sub[0] == "[" else ".") + sub if where else sub)
+
+
+def _sets(value: Any) -> tuple[tuple[str, tuple[SetSelector, ...]], ...]:
+    """mesh.sets: role -> a set name, a selector mapping, or a list of them (united)."""
+    m = below("", SetsSection.model_validate, value)
+    out: list[tuple[str, tuple[SetSelector, ...]]] = []
+    for role in SET_ROLES:
+        v = getattr(m, role)
+        if v is None:
+            continue
+        if isinstance(v, list):
+            items = below(role, items_of, v, "set names or selectors")
+            selectors = []
+            for i, item in enumerate(items):
+                where = sub_key(role, i)
+                selectors.append(below(where, _selector, item, f"mesh.sets.{where}", role))
+            out.append((role, tuple(selectors)))
+        else:
+            out.append((role, (below(role, _selector, v, f"mesh.sets.{role}", role),)))
+    return tuple(out)
+
+
+class SetsSection(Section):
+    where: ClassVar[str] = "mesh.sets"
+    fixed: Any
+    coupling: Any = None
+    tip: Any
+    strip: Any = None
+    base: Any = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _not_null(cls, data: Any) -> Any:
+        for role in ("fixed", "tip"):
+            if isinstance(data, dict) and role in data and data[role] is None:
+                fail("must name a set or give a selector, got null.", role)
+        return data
+
+
+def _mesh_unit(value: Any) -> float:
+    """mesh.unit: the length of one file coordinate unit (``mm``, ``1 mm``), in m."""
+    text = value if not isinstance(value, str) or _NUMBER.match(value) else f"1 {value}"
+    return quantity_value(text, "length", "mesh_unit", "positive")
+
+
+def _mesh_file(value: Any) -> str:
+    if not isinstance(value, str) or not value.strip():
+        fail(f"expected a mesh file path such as 'meshes/L35.msh', got {shown(value)}.")
+    return value
+
+
+class MeshSection(Section):
+    where: ClassVar[str] = "mesh"
+    element: Choice(ELEMENTS)
+    size: Length | None = None
+    size_x: Length | None = None
+    size_y: Length | None = None
+    thickness_layers: Count(1, "thickness_layers") = 1
+    base_size: Length | None = None
+    file: Checked(_mesh_file, str) | None = None
+    unit: Checked(_mesh_unit, float) = 1.0
+    sets: Checked(_sets, tuple) = ()
+
+    @model_validator(mode="after")
+    def _file_or_size(self) -> MeshSection:
+        given = self.model_fields_set
+        if self.file is None:
+            for name in ("unit", "sets"):
+                if name in given:
+                    fail(
+                        "applies to a mesh file only; give mesh.file too, or remove "
+                        f"mesh.{name} (the generated mesh is in metres and has its own sets).",
+                        name,
+                    )
+            if self.element == "tet10":
+                fail(
+                    "tet10 needs a tetrahedral mesh file (mesh.file); the generated sensor "
+                    "mesh is hexahedral: use hex20 or hex8i, or give mesh.file.",
+                    "element",
+                )
+            if self.size is None:
+                fail(
+                    "required key is missing; give a target element size such as '1 mm', "
+                    "or a mesh file as mesh.file.",
+                    "size",
+                )
+        elif self.element != "beam" and "sets" not in given:
+            fail(
+                "required with mesh.file; name at least the fixed nodes and the tip, such as "
+                "{fixed: FIXED, tip: {point: [35 mm, 0 mm, 0.25 mm]}}.",
+                "sets",
+            )
+        return self
+
+
+# --------------------------------------------------------------------------- analyses
+
+
+class ModalSection(Section):
+    where: ClassVar[str] = "modal"
+    modes: Count(1, "modes") = 6
+    shift: Frequency | None = None
+
+
+class StaticSection(Section):
+    where: ClassVar[str] = "static"
+    acceleration: Quantity("acceleration", "acceleration", "positive") = Field(
+        "1 G", validate_default=True
+    )
+
+
+def _ratio_or_ratios(value: Any) -> float | tuple[float, ...]:
+    if not isinstance(value, list):
+        return damping_ratio(value)
+    items = items_of(value, "damping ratios, one per mode")
+    return tuple(damping_ratio(v, sub_key("", i)) for i, v in enumerate(items))
+
+
+def _loss_factor(value: Any) -> float:
+    eta = quantity_value(value, "dimensionless", None, "non_negative")
+    if eta == 0:
+        fail(
+            "zero damping makes the response infinite at resonance; give a small loss factor "
+            "such as 0.04."
+        )
+    return quantity_value(value, "dimensionless", "loss_factor")
+
+
+class RayleighSection(Section):
+    where: ClassVar[str] = "harmonic.damping.rayleigh"
+    alpha: Quantity("rate", "rayleigh_alpha", "non_negative") | None = None
+    beta: Quantity("time", "rayleigh_beta", "non_negative") | None = None
+    ratio: Checked(damping_ratio, float) | None = None
+    frequencies: PositiveFrequencyPair | None = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> RayleighSection:
+        given = {k for k in self.model_fields_set if getattr(self, k) is not None}
+        if given & {"ratio", "frequencies"}:
+            if given & {"alpha", "beta"}:
+                fail("give either alpha and beta, or ratio and frequencies, not both.")
+            for name in ("ratio", "frequencies"):
+                if name not in given:
+                    fail("is required with a fitted Rayleigh damping; add it.", name)
+        elif not given:
+            fail(
+                "give alpha (1/s) and beta (s), or ratio and frequencies such as "
+                "{ratio: 0.02, frequencies: [10 Hz, 200 Hz]}."
+            )
+        elif not (self.alpha or self.beta):
+            fail(
+                "zero damping (alpha = beta = 0) makes the response infinite at resonance; "
+                "give alpha or beta above zero, or {ratio: 0.02, frequencies: [10 Hz, 200 Hz]}."
+            )
+        return self
+
+
+class DampingSection(Section):
+    where: ClassVar[str] = "harmonic.damping"
+    ratio: Checked(_ratio_or_ratios) | None = None
+    structural: Checked(_loss_factor, float) | None = None
+    rayleigh: RayleighSection | None = None
+
+    @model_validator(mode="after")
+    def _exactly_one(self) -> DampingSection:
+        given = [k for k in ("ratio", "structural", "rayleigh") if getattr(self, k) is not None]
+        if len(given) != 1:
+            fail(
+                "give exactly one of ratio, structural or rayleigh (such as {ratio: 0.02}), "
+                f"got {', '.join(given) or 'none'}."
+            )
+        return self
+
+
+def _probes(value: Any) -> tuple[float | str, ...]:
+    """Probe points: frequencies (Hz) or 'mode_N' (N checked against modal.modes later:
+    ``mode_0`` stands for any malformed reference)."""
+    items = items_of(value, "frequencies or mode references such as [40 Hz, mode_1]")
+    probes: list[float | str] = []
+    for i, item in enumerate(items):
+        if isinstance(item, str) and item.strip().startswith("mode"):
+            match = _MODE_REF.fullmatch(item.strip())
+            probes.append(f"mode_{int(match.group(1)) if match else 0}")
+        else:
+            probes.append(quantity_value(item, "frequency", "frequency", "non_negative",
+                                         sub_key("", i)))  # fmt: skip
+    return tuple(probes)
+
+
+class HarmonicSection(Section):
+    where: ClassVar[str] = "harmonic"
+    range: FrequencyPair
+    points: Count(2, "points") = 301
+    cluster: Flag = True
+    method: Choice(METHODS) = "modal"
+    direction: Choice(AXES) = "z"
+    accelerations: Accelerations = DEFAULT_ACCELERATIONS
+    damping: DampingSection
+    probes: Checked(_probes, tuple) = DEFAULT_PROBES
+
+
+class GyroscopeSection(Section):
+    where: ClassVar[str] = "sensor.gyroscope"
+    sensitivity: Quantity("gyro_sensitivity", "gyro_sensitivity", "positive") = Field(
+        "5 mV/(deg/s)", validate_default=True
+    )
+    range: Quantity("angular_velocity", "angular_velocity", "positive") = Field(
+        "250 deg/s", validate_default=True
+    )
+    axis: Choice(AXES) = "y"
+
+
+class SensorSection(Section):
+    where: ClassVar[str] = "sensor"
+    gyroscope: GyroscopeSection = Field(default_factory=GyroscopeSection)
+    band: FrequencyPair = (0.1, 40.0)
+
+
+class CalibrationSection(Section):
+    where: ClassVar[str] = "calibration"
+    frequencies: QuantityList(
+        "frequency", "frequency", "frequencies such as [10 Hz, 20 Hz]", "positive"
+    ) = DEFAULT_CALIBRATION_HZ
+    accelerations: Accelerations | None = None
+    """None: the harmonic levels (or the paper's, without a harmonic section)."""
+
+
+class OutputSection(Section):
+    where: ClassVar[str] = "output"
+    vtu: Flag = True
+    plots: Flag = True
+    render: Flag = True
+    render_modes: Count(1, "render_modes") = 3
+
+
+class CaseFile(Section):
+    """A whole case file."""
+
+    name: Text(
+        _NAME,
+        "expected a short name made of letters, digits and . _ + - (such as 'L-35')",
+    )
+    geometry: GeometrySection
+    material: MaterialSection
+    base_material: MaterialSection | None = None
+    point_mass: PointMassSection | None = None
+    mesh: MeshSection
+    modal: ModalSection = Field(default_factory=ModalSection)
+    static: StaticSection = Field(default_factory=StaticSection)
+    harmonic: HarmonicSection | None = None
+    sensor: SensorSection = Field(default_factory=SensorSection)
+    calibration: CalibrationSection = Field(default_factory=CalibrationSection)
+    output: OutputSection = Field(default_factory=OutputSection)
+    reference: Choice(REFERENCES) | None = None
+    """The published results the outputs compare with (``paper-l35``); None: no comparison."""
+
+
+TOP_KEYS = tuple(CaseFile.model_fields)
+"""The top-level keys of a case file."""
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def _message_of(error: dict) -> str:
+    """The sentence of one pydantic error."""
+    if error["type"] == ERROR_TYPE:
+        return error["ctx"]["message"]
+    return f"{error['msg']}."  # pragma: no cover - every field has a jerkfem validator
+
+
+def key_of(error: dict) -> str:
+    """The dotted key path of one pydantic error, as the user wrote it."""
+    key = ""
+    for step in error["loc"]:
+        key = join(key, step)
+    sub = (error.get("ctx") or {}).get("sub", "") if error["type"] == ERROR_TYPE else ""
+    if sub:
+        key = key + sub if sub.startswith("[") or not key else f"{key}.{sub}"
+    return key
+
+
+def validate_case(raw: dict) -> CaseFile:
+    """The validated case file, or the first problem as a :class:`CaseError`."""
+    try:
+        return CaseFile.model_validate(raw)
+    except ValidationError as err:
+        first = err.errors(include_url=False)[0]
+        raise CaseError(key_of(first), _message_of(first)) from None
+
+
+def section_keys(path: list[str | int]) -> tuple[str, ...] | None:
+    """The keys allowed below a key path (its steps), or None when the path ends at a
+    value (a quantity, a list, a choice).  Raises KeyError for a path the schema lacks."""
+    model: Any = CaseFile
+    for step in path:
+        if isinstance(step, int):
+            return None
+        if model is None or step not in model.model_fields:
+            raise KeyError(step)
+        annotation = model.model_fields[step].annotation
+        model = next(
+            (
+                t
+                for t in (annotation, *getattr(annotation, "__args__", ()))
+                if isinstance(t, type) and issubclass(t, Section)
+            ),
+            None,
+        )
+    return None if model is None else tuple(model.model_fields)
