@@ -15,6 +15,7 @@ from typing import Annotated, Any, NoReturn
 from pydantic import PlainValidator
 from pydantic_core import PydanticCustomError
 
+from fem.case.plausibility import did_you_mean
 from fem.case.ranges import RANGES, outside
 from fem.errors import CaseError
 from fem.units import parse_quantity, shown
@@ -42,9 +43,15 @@ def check_range(x: float, quantity: str, value: Any, sub: str = "") -> None:
     """Refuse ``x`` (SI) outside the plausible range of ``quantity``."""
     limits = outside(x, quantity)
     if limits is not None:
+        guess = did_you_mean(value, quantity, lambda si: outside(si, quantity) is None)
+        fix = (
+            f"did you mean {guess} (a bare number is SI)?"
+            if guess
+            else "check the value and its unit (a bare number is SI)."
+        )
         fail(
             f"{shown(value)} is outside the range jerkfem accepts for {limits.noun} "
-            f"({limits.text}); check the value and its unit (a bare number is SI).",
+            f"({limits.text}); {fix}",
             sub,
         )
 

@@ -27,7 +27,7 @@ RANGES: dict[str, PlausibleRange] = {
     "coordinate": PlausibleRange(-10.0, 10.0, "-10 m to 10 m", "a coordinate"),
     "tolerance": PlausibleRange(1e-12, 1.0, "1e-12 m to 1 m", "a tolerance"),
     "mesh_unit": PlausibleRange(1e-9, 10.0, "1 nm to 10 m", "a file length unit"),
-    "youngs_modulus": PlausibleRange(1e3, 2e12, "1 kPa to 2 TPa", "a Young's modulus"),
+    "youngs_modulus": PlausibleRange(1.0, 1e13, "1 Pa to 10 TPa", "a Young's modulus"),
     "density": PlausibleRange(1.0, 1e5, "1 kg/m^3 to 1e5 kg/m^3", "a density"),
     "mass": PlausibleRange(1e-9, 1e3, "1 ug to 1000 kg", "a point mass"),
     "inertia": PlausibleRange(0.0, 1e2, "0 to 100 kg*m^2", "a moment of inertia"),
