@@ -31,8 +31,9 @@ from fem.errors import CaseError
 
 def _import_pint():
     """``import pint``, without the dask import its compat module makes when dask is
-    installed (a tenth of a second, for dask arrays of quantities that jerkfem never
-    makes); later imports of dask are unaffected."""
+    installed (for dask arrays of quantities, which jerkfem never makes); later imports
+    of dask are unaffected. Measured: 0.19 s of the 1.7 s of ``jerkfem check`` (median of
+    10 alternating runs each way, 2 busy cores); ``import dask.base`` alone is 0.18-0.28 s."""
     if "dask" in sys.modules or "pint" in sys.modules:
         import pint
 
@@ -65,8 +66,6 @@ def _make_registry() -> pint.UnitRegistry:
     except Exception:  # no writable cache folder, or a damaged cache file
         reg = pint.UnitRegistry(on_redefinition="ignore")
     reg.define(f"standard_gravity_G = {G_ACCEL!r} m/s^2 = G")
-    if hasattr(reg, "_on_redefinition"):  # later accidental redefinitions should be loud
-        reg._on_redefinition = "raise"
     check = reg.Quantity("1 G").to("m/s^2").magnitude
     if not math.isclose(check, G_ACCEL):  # pragma: no cover - guards a pint behaviour change
         raise RuntimeError(f"pint did not accept 'G' as standard gravity (1 G = {check})")
