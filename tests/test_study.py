@@ -97,7 +97,17 @@ def test_grid_is_the_cartesian_product_first_key_slowest(tmp_path):
         ({"base": "l35.yaml"}, "vary", "exactly one"),
         ({"base": "l35.yaml", "vary": {"a": [1]}, "designs": [{"a": 1}]}, "vary", "exactly one"),
         ({"base": "l35.yaml", "vary": {"mesh.size": "1 mm"}}, "vary.mesh.size", "list"),
-        ({"base": "l35.yaml", "vary": {"geometri.x": [1]}}, "vary.geometri.x", "section"),
+        ({"base": "l35.yaml", "vary": {"geometri.x": [1]}}, "vary.geometri.x", "top level"),
+        (
+            {"base": "l35.yaml", "vary": {"geometry.cantilever.thikness": [1]}},
+            "vary.geometry.cantilever.thikness",
+            "did you mean 'thickness'",
+        ),
+        (
+            {"base": "l35.yaml", "designs": [{"mesh.size.x": 1}]},
+            "designs[0].mesh.size.x",
+            "holds a value",
+        ),
         ({"base": "l35.yaml", "vary": {"mesh..size": [1]}}, "vary.mesh..size", "key path"),
         ({"base": "l35.yaml", "designs": [{}]}, "designs[0]", "at least one"),
         ({"base": "l35.yaml", "designs": [{"mesh.size": 1}], "methods": ["fem"]}, "methods", ""),

@@ -50,7 +50,7 @@ from fem.case.model import (
     SURFACES,
     SetSelector,
 )
-from fem.case.overrides import join
+from fem.case.overrides import join, steps_of
 from fem.errors import CaseError
 from fem.units import shown
 
@@ -519,22 +519,39 @@ def validate_case(raw: dict) -> CaseFile:
         raise CaseError(key_of(first), _message_of(first)) from None
 
 
-def section_keys(path: list[str | int]) -> tuple[str, ...] | None:
-    """The keys allowed below a key path (its steps), or None when the path ends at a
-    value (a quantity, a list, a choice).  Raises KeyError for a path the schema lacks."""
-    model: Any = CaseFile
-    for step in path:
+def _section_of(annotation: Any) -> type[Section] | None:
+    """The Section a field holds (``X``, ``X | None``), or None for a value."""
+    for t in (annotation, *getattr(annotation, "__args__", ())):
+        if isinstance(t, type) and issubclass(t, Section):
+            return t
+    return None
+
+
+_STRUCTURED_VALUES: dict[tuple[type[Section], str], type[Section]] = {
+    (MeshSection, "sets"): SetsSection,
+}
+"""Fields validated by a function whose value is itself a mapping of declared keys."""
+
+
+def unknown_key(path: str) -> str | None:
+    """Why a dotted key path (``geometry.cantilever.length``) names no key of a case file,
+    or None when the schema has it (list items and free-form selectors are not followed)."""
+    model: type[Section] | None = CaseFile
+    walked = ""
+    for step in steps_of(path):
         if isinstance(step, int):
             return None
-        if model is None or step not in model.model_fields:
-            raise KeyError(step)
-        annotation = model.model_fields[step].annotation
-        model = next(
-            (
-                t
-                for t in (annotation, *getattr(annotation, "__args__", ()))
-                if isinstance(t, type) and issubclass(t, Section)
-            ),
-            None,
-        )
-    return None if model is None else tuple(model.model_fields)
+        if model is None:
+            return f"{walked} holds a value, not a mapping, so it has no key {step!r}."
+        allowed = tuple(model.model_fields)
+        if step not in allowed:
+            close = difflib.get_close_matches(step, allowed, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            where = f"of {walked}" if walked else "at the top level of a case"
+            return f"{step!r} is not a key {where}{hint}; allowed there: {', '.join(allowed)}."
+        field = model.model_fields[step]
+        if field.annotation is Any:
+            return None
+        model = _STRUCTURED_VALUES.get((model, step)) or _section_of(field.annotation)
+        walked = join(walked, step)
+    return None

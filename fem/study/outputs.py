@@ -1,0 +1,230 @@
+"""The study's outputs: study.csv, study.md and f1.png."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fem.study.constants import CRITERION, FE_METHODS, SOLID_METHODS
+from fem.study.schema import Study
+
+
+def columns_of(study: Study, rows: Sequence[dict]) -> list[str]:
+    """The column order of study.csv: ids, varied keys, inputs, methods, paper, error."""
+    cols = ["design", "label", *study.varied_keys]
+    cols += ["length_mm", "width_mm", "thickness_mm", "mass_g", "mass_x_mm", "band_top_hz"]
+    if any("paper_model" in r for r in rows):
+        cols += ["paper_model", "f1_hz_paper_eq26", "f1_hz_paper_fea"]
+    for m in study.methods:
+        if m == "formulas":
+            cols += [
+                "f1_hz_eq26", "f1_hz_eq26_as_tabulated", "f1_hz_euler_bernoulli",
+                "f1_hz_euler_bernoulli_mass_at_tip", "f1_hz_euler_bernoulli_plate_modulus",
+                "S_j_band_mean_deg_s_per_G_s_eq23", "max_jerk_G_s_eq23",
+                "f1_over_band_top_euler_bernoulli", "meets_criterion_euler_bernoulli",
+            ]  # fmt: skip
+        else:
+            cols += [
+                f"f1_hz_{m}", f"S_j_band_mean_deg_s_per_G_s_{m}", f"S_j_band_mean_mV_per_G_s_{m}",
+                f"max_jerk_G_s_{m}", f"f1_over_band_top_{m}", f"meets_criterion_{m}",
+                f"n_dofs_{m}", f"time_s_{m}",
+            ]  # fmt: skip
+    return [*cols, "error"]
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.10g}" if math.isfinite(v) else ""
+    return str(v)
+
+
+def write_study_csv(path: Path, study: Study, rows: Sequence[dict]) -> None:
+    from fem.io.files import write_csv
+
+    cols = columns_of(study, rows)
+    write_csv(path, {c: [_cell(r.get(c)) for r in rows] for c in cols})
+
+
+def _primary(study: Study) -> str | None:
+    fe = [m for m in study.methods if m in SOLID_METHODS] or [
+        m for m in study.methods if m == "beam"
+    ]
+    return fe[0] if fe else None
+
+
+def _fmt(v: Any, digits: int = 5) -> str:
+    if v is None or v == "":
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def _pct(a: Any, b: Any) -> str:
+    if not isinstance(a, float) or not isinstance(b, float) or b == 0:
+        return ""
+    return f"{(a / b - 1) * 100:+.1f}%"
+
+
+def study_markdown(study: Study, rows: Sequence[dict], elapsed_s: float | None = None) -> str:
+    """study.md: one row per design, every method's f1, S_j, max jerk and the criterion."""
+    fe = [m for m in study.methods if m in FE_METHODS]
+    formulas = "formulas" in study.methods
+    paper = any("paper_model" in r for r in rows)
+    prim = _primary(study)
+    head = ["#", "L (mm)", "W (mm)", "t (mm)", "m (g) @ x (mm)"]
+    head += [f"f1 {m} (Hz)" for m in fe]
+    if formulas:
+        head += ["f1 EB exact (Hz)", "f1 Eq. 26 (Hz)"]
+    if paper:
+        head += ["paper Eq. 26 (Hz)", "paper FEA (Hz)"]
+        if prim:
+            head += [f"{prim} vs paper FEA"]
+    sj_methods = [*fe, *(["eq23"] if formulas else [])]
+    head += [f"S_j {m}" for m in sj_methods]
+    head += [f"max jerk {m} (G/s)" for m in ([prim] if prim else (["eq23"] if formulas else []))]
+    crit = prim or ("euler_bernoulli" if formulas else None)
+    if crit:
+        head += [f"f1/f_band ({crit})", "3-5x?"]
+    head += ["error"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        mass = ""
+        if "mass_g" in r:
+            mass = f"{_fmt(r.get('mass_g'), 3)} @ {_fmt(r.get('mass_x_mm'), 4)}"
+        ident = str(r["design"])
+        if r["label"] != ident:
+            ident += f" ({r['label']})"
+        cells = [ident, _fmt(r.get("length_mm"), 4), _fmt(r.get("width_mm"), 4),
+                 _fmt(r.get("thickness_mm"), 4), mass]  # fmt: skip
+        cells += [_fmt(r.get(f"f1_hz_{m}")) for m in fe]
+        if formulas:
+            cells += [_fmt(r.get("f1_hz_euler_bernoulli")), _fmt(r.get("f1_hz_eq26"))]
+        if paper:
+            cells += [_fmt(r.get("f1_hz_paper_eq26")), _fmt(r.get("f1_hz_paper_fea"))]
+            if prim:
+                cells += [_pct(r.get(f"f1_hz_{prim}"), r.get("f1_hz_paper_fea"))]
+        cells += [_fmt(r.get(f"S_j_band_mean_deg_s_per_G_s_{m}"), 4) for m in sj_methods]
+        if prim:
+            cells += [_fmt(r.get(f"max_jerk_G_s_{prim}"), 4)]
+        elif formulas:
+            cells += [_fmt(r.get("max_jerk_G_s_eq23"), 4)]
+        if crit:
+            cells += [_fmt(r.get(f"f1_over_band_top_{crit}"), 3),
+                      _fmt(r.get(f"meets_criterion_{crit}"))]  # fmt: skip
+        cells += [str(r.get("error") or "").replace("|", "/")]
+        lines.append("| " + " | ".join(cells) + " |")
+    failed = [r for r in rows if r.get("error")]
+    out = [
+        f"# jerkfem study: {study.name}",
+        "",
+        f"Base case `{study.base_path.name}`, {len(rows)} designs, methods "
+        f"{', '.join(study.methods)}"
+        + (f"; {len(failed)} design(s) reported an error" if failed else "")
+        + (f"; {elapsed_s:.1f} s wall time" if elapsed_s is not None else "")
+        + ".",
+        "",
+        "S_j is the mean jerk sensitivity over the sensor band in (deg/s)/(G/s) (FE: harmonic "
+        "modal superposition; eq23: paper Eq. 23 with the exact Euler–Bernoulli f1 and the "
+        "static slope at the mass). Max jerk = gyroscope range / largest S_j in the band. "
+        f"The paper's design criterion (Sec. 2.3) asks for f1 = {CRITERION[0]:g}–"
+        f"{CRITERION[1]:g} x the band's upper edge. f1 EB exact: Euler–Bernoulli with the mass "
+        "where the case puts it; f1 Eq. 26: the paper's Eq. 26 as printed.",
+        "",
+        *lines,
+        "",
+    ]
+    return "\n".join(out)
+
+
+def _numeric(value: Any) -> tuple[float, str] | None:
+    """(magnitude, unit text) of a scalar design value, or None (lists, text)."""
+    from fem.units import ureg
+
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, (int, float)):
+        return float(value), ""
+    if isinstance(value, str):
+        try:
+            q = ureg.Quantity(value)
+        except Exception:  # noqa: BLE001 - not a quantity: not plottable
+            return None
+        if hasattr(q, "magnitude"):
+            return float(q.magnitude), f"{q.units:~}"
+        return float(q), ""
+    return None
+
+
+def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
+    """f1 against each varied scalar key (one panel each), every method, criterion band."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series = [(f"f1_hz_{m}", m) for m in study.methods if m in FE_METHODS]
+    if "formulas" in study.methods:
+        series += [("f1_hz_euler_bernoulli", "Euler–Bernoulli"), ("f1_hz_eq26", "Eq. 26")]
+    if any("paper_model" in r for r in rows):
+        series += [("f1_hz_paper_fea", "paper FEA")]
+    keys = []
+    for k in study.varied_keys:
+        vals = [_numeric(r.get(k)) for r in rows]
+        if all(v is not None for v in vals) and len({v[1] for v in vals}) == 1:
+            keys.append((k, vals))
+    if not keys:
+        keys = [("design", [(float(r["design"]), "") for r in rows])]
+    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 4.0), squeeze=False)
+    markers = "osD^v<>"
+    band_top = next((r["band_top_hz"] for r in rows if "band_top_hz" in r), None)
+    for ax, (k, vals) in zip(axes[0], keys, strict=True):
+        x = np.array([v[0] for v in vals])
+        others = [o for o, _ in keys if o != k]
+        groups: dict[tuple, list[int]] = {}
+        for i, r in enumerate(rows):
+            groups.setdefault(tuple(str(r.get(o)) for o in others), []).append(i)
+        for j, (col, label) in enumerate(series):
+            y = np.array([r.get(col) if isinstance(r.get(col), float) else np.nan for r in rows])
+            color = f"C{j}"
+            ax.scatter(x, y, marker=markers[j % len(markers)], color=color, label=label, s=22)
+            for idx in groups.values():
+                idx = sorted(idx, key=lambda i: x[i])
+                ax.plot(x[idx], y[idx], color=color, lw=0.7, alpha=0.5)
+        if band_top:
+            ax.axhspan(CRITERION[0] * band_top, CRITERION[1] * band_top, color="g", alpha=0.12,
+                       label=f"{CRITERION[0]:g}–{CRITERION[1]:g} x band top")  # fmt: skip
+        unit = vals[0][1]
+        ax.set_xlabel(f"{k}" + (f" ({unit})" if unit else ""))
+        ax.set_ylabel("first natural frequency f1 (Hz)")
+        ax.set_yscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(f"{study.name}: f1 by method")
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def write_study(
+    directory: Path, study: Study, rows: Sequence[dict], elapsed_s: float | None = None
+) -> None:
+    """study.csv, study.md and f1.png into ``directory`` (a staging directory)."""
+    from fem.io.staging import write_text_atomic
+
+    d = Path(directory)
+    write_study_csv(d / "study.csv", study, rows)
+    write_text_atomic(d / "study.md", study_markdown(study, rows, elapsed_s))
+    plot_f1(d / "f1.png", study, rows)
