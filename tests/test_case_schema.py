@@ -33,7 +33,11 @@ REFUSED = [
     ("harmonic.accelerations[0]=1e9 G", "harmonic.accelerations[0]", "1e4 G"),
     ("sensor.gyroscope.sensitivity=1e9 mV/(deg/s)", "sensor.gyroscope.sensitivity", "V/(rad/s)"),
     ("sensor.gyroscope.range=1e-9 deg/s", "sensor.gyroscope.range", "rad/s"),
-    ("mesh.sets={fixed: {plane: 'x = 3 parsec'}, tip: X}", "mesh.sets.fixed.plane", "-10 m"),
+    (
+        "mesh={element: hex20, file: a.msh, sets: {fixed: {plane: 'x = 3 parsec'}, tip: X}}",
+        "mesh.sets.fixed.plane",
+        "-10 m",
+    ),  # fmt: skip
     # counts: checked as numbers before anything becomes an integer
     ("harmonic.points=10000000", "harmonic.points", "2 to 1000000"),
     ("modal.modes=1e400", "modal.modes", "whole number"),
@@ -51,7 +55,7 @@ REFUSED = [
     # the point mass and the surface it couples to
     ("point_mass.position[2]=-0.25 mm", "point_mass.position[2]", "below the top surface"),
     ("point_mass.position[2]=0 mm", "point_mass.position[2]", "below the top surface"),
-    ("point_mass.position[2]=20 mm", "point_mass.position[2]", "pinball_radius"),
+    ("point_mass.position[2]=20 mm", "point_mass.pinball_radius", "catches no node"),
     ("point_mass.surface=bottom", "point_mass.position[2]", "above the bottom surface"),
     # frequencies read off the sweep
     ("sensor.band=[0.1 Hz, 400 Hz]", "sensor.band[1]", "harmonic.range"),
@@ -61,8 +65,7 @@ REFUSED = [
     # a mesh size larger than the part blames the size the user gave
     ("mesh.size=50 mm", "mesh.size", "larger than the part"),
     ("mesh.size_x=50 mm", "mesh.size_x", "geometry.cantilever.length"),
-    ("mesh.size_y=30 mm", "mesh.size_y", "geometry.cantilever.width"),
-    ("mesh.base_size=11 mm", "mesh.base_size", "geometry.base.height"),
+    ("mesh={element: beam, size: 36 mm}", "mesh.size", "larger than the part"),
     # the reference
     ("reference=paper", "reference", "paper-l35"),
     ("reference=1", "reference", "paper-l35"),
@@ -87,6 +90,8 @@ ACCEPTED = [
     "harmonic.damping={rayleigh: {alpha: 1.5}}",
     "harmonic=null",  # no sweep: the band and calibration are not checked against one
     "mesh.size=20 mm",
+    "mesh.size_y=30 mm",  # one element across the width: the mesher makes one
+    "mesh.base_size=11 mm",
     "mesh.element=beam",
 ]
 

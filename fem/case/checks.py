@@ -79,10 +79,11 @@ def _check_point_mass(case: Case, raw: dict) -> None:
         )
     if height > mass.pinball_radius:
         raise CaseError(
-            "point_mass.position[2]",
-            f"z = {to_mm(z):g} mm lies {to_mm(height):g} mm from the {name} surface, beyond "
-            f"point_mass.pinball_radius ({to_mm(mass.pinball_radius):g} mm), so the mass "
-            f"would couple to no node; give z = {to_mm(sign * half):g} mm.",
+            "point_mass.pinball_radius",
+            f"{shown(lookup(raw, 'point_mass.pinball_radius'))} does not reach the {name} "
+            f"surface the mass couples to (z = {to_mm(z):g} mm is {to_mm(height):g} mm from "
+            f"it), so the pinball catches no node; enlarge it, or move the mass to "
+            f"z = {to_mm(sign * half):g} mm (point_mass.position[2]).",
         )
 
 
@@ -95,26 +96,19 @@ def _given(raw: dict, *names: str) -> str:
 
 
 def _check_mesh_sizes(case: Case, raw: dict) -> None:
-    """A generated mesh's element may not be larger than the part it divides."""
-    spec, strip, base = case.mesh, case.geometry.cantilever, case.geometry.base
+    """A generated mesh's elements may not be longer than the strip they divide (across
+    the width and through the base one element is allowed: the mesher makes one)."""
+    spec, strip = case.mesh, case.geometry.cantilever
     if spec.file is not None and spec.element != "beam" or spec.size is None:
         return
-    parts = [("size_x", spec.size_x, strip.length, "the strip length geometry.cantilever.length")]
-    if spec.element != "beam":
-        parts.append(("size_y", spec.size_y, strip.width,
-                      "the strip width geometry.cantilever.width"))  # fmt: skip
-    if base is not None and lookup(raw, "mesh.base_size") is not None:
-        parts.append(("base_size", spec.base_size, base.height,
-                      "the base height geometry.base.height"))  # fmt: skip
-    for name, size, extent, what in parts:
-        if size > extent * (1 + 1e-9):
-            key = _given(raw, name, "size")
-            raise CaseError(
-                key,
-                f"{shown(lookup(raw, key))} is larger than the part it meshes ({what} is "
-                f"{to_mm(extent):g} mm); give at most {to_mm(extent):g} mm, for an accurate "
-                f"result a tenth of it.",
-            )
+    if spec.size_x > strip.length * (1 + 1e-9):
+        key = _given(raw, "size_x", "size")
+        raise CaseError(
+            key,
+            f"{shown(lookup(raw, key))} is larger than the part it meshes (the strip length "
+            f"geometry.cantilever.length is {to_mm(strip.length):g} mm); give at most "
+            f"{to_mm(strip.length):g} mm, for an accurate result a tenth of it.",
+        )
 
 
 def _check_harmonic(case: Case, raw: dict) -> None:

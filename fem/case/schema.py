@@ -291,17 +291,24 @@ class MeshSection(Section):
     unit: Checked(_mesh_unit, float) = 1.0
     sets: Checked(_sets, tuple) = ()
 
-    @model_validator(mode="after")
-    def _file_or_size(self) -> MeshSection:
-        given = self.model_fields_set
-        if self.file is None:
+    @model_validator(mode="before")
+    @classmethod
+    def _file_only_keys(cls, data: Any) -> Any:
+        """unit and sets apply to a mesh file only (refused before they are read)."""
+        if isinstance(data, dict) and data.get("file") is None:
             for name in ("unit", "sets"):
-                if name in given:
+                if data.get(name) is not None:
                     fail(
                         "applies to a mesh file only; give mesh.file too, or remove "
                         f"mesh.{name} (the generated mesh is in metres and has its own sets).",
                         name,
                     )
+        return data
+
+    @model_validator(mode="after")
+    def _file_or_size(self) -> MeshSection:
+        given = self.model_fields_set
+        if self.file is None:
             if self.element == "tet10":
                 fail(
                     "tet10 needs a tetrahedral mesh file (mesh.file); the generated sensor "
