@@ -12,8 +12,7 @@ import re
 from collections.abc import Callable, Sequence
 from typing import Annotated, Any, NoReturn
 
-from pydantic import PlainValidator
-from pydantic_core import PydanticCustomError
+from pydantic_core import PydanticCustomError, core_schema
 
 from fem.case.plausibility import did_you_mean
 from fem.case.ranges import RANGES, outside
@@ -21,6 +20,20 @@ from fem.errors import CaseError
 from fem.units import parse_quantity, shown
 
 ERROR_TYPE = "jerkfem_case"
+
+
+class PlainValidator:
+    """Validate a field with ``function`` alone (``Annotated[float, PlainValidator(f)]``).
+
+    Like pydantic's own PlainValidator, but it does not also build the schema of the
+    annotated type (which jerkfem never serialises): that halves the schema's build time.
+    """
+
+    def __init__(self, function: Callable[[Any], Any]):
+        self.function = function
+
+    def __get_pydantic_core_schema__(self, source: Any, handler: Any) -> core_schema.CoreSchema:
+        return core_schema.no_info_plain_validator_function(self.function)
 
 
 def fail(message: str, sub: str = "") -> NoReturn:
