@@ -94,6 +94,7 @@ from fem.case.plausibility import case_warnings, response_warnings
 from fem.case.reading import load_yaml, one_line, quoted, read_bytes, read_text
 from fem.case.schema import TOP_KEYS, validate_case
 from fem.errors import CaseError
+from fem.units import shown
 
 __all__ = [
     "AXES", "CELL_ROLES", "COUPLINGS", "DEFAULT_ACCELERATIONS", "DEFAULT_CALIBRATION_HZ",
@@ -142,8 +143,6 @@ def case_hash(path: str | Path, overrides: Sequence[str] = ()) -> str:
 def _check_top_level(data: object, source: str) -> None:
     """The document must be a mapping."""
     if not isinstance(data, dict):
-        from fem.units import shown
-
         raise CaseError(
             "",
             f"{one_line(source)}: the top level must be a mapping with keys such as name, "

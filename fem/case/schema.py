@@ -60,7 +60,6 @@ _PLANE = re.compile(r"\s*([xyzXYZ])\s*=\s*(\S.*?)\s*")
 _NUMBER = re.compile(r"\s*[-+]?\s*(\d|\.\d)")
 
 Length = Quantity("length", "length", "positive")
-Coordinate = Quantity("length", "coordinate")
 Frequency = Quantity("frequency", "frequency", "non_negative")
 Accelerations = QuantityList(
     "acceleration", "acceleration", "accelerations such as [0.1 G, 1 G]", "positive"
