@@ -516,13 +516,19 @@ def key_of(error: dict) -> str:
     return key
 
 
-def validate_case(raw: dict) -> CaseFile:
-    """The validated case file, or the first problem as a :class:`CaseError`."""
+def validate(model: type[Section], raw: Any) -> Any:
+    """``raw`` validated by ``model``, or its first problem as a :class:`CaseError` naming
+    the dotted key (the study file's schema uses this too)."""
     try:
-        return CaseFile.model_validate(raw)
+        return model.model_validate(raw)
     except ValidationError as err:
         first = err.errors(include_url=False)[0]
         raise CaseError(key_of(first), _message_of(first)) from None
+
+
+def validate_case(raw: dict) -> CaseFile:
+    """The validated case file, or the first problem as a :class:`CaseError`."""
+    return validate(CaseFile, raw)
 
 
 def _section_of(annotation: Any) -> type[Section] | None:

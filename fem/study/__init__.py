@@ -33,7 +33,7 @@ with ``mesh.element`` set to that element; ``formulas`` evaluates the closed for
 its message in the ``error`` column; the other designs still run.
 """
 
-from fem.study.constants import CRITERION, FE_METHODS, METHODS, SOLID_METHODS, STUDY_KEYS
+from fem.study.constants import CRITERION, FE_METHODS, METHODS, SOLID_METHODS
 from fem.study.evaluation import (
     fe_columns,
     formula_columns,
@@ -44,7 +44,7 @@ from fem.study.evaluation import (
 from fem.study.outputs import columns_of, plot_f1, study_markdown, write_study, write_study_csv
 from fem.study.placeholders import case_with, design_overrides
 from fem.study.runners import Task, local_cluster, run_dask, run_serial, tasks_of
-from fem.study.schema import Design, Study, load_study, parse_study
+from fem.study.schema import STUDY_KEYS, Design, Study, load_study, parse_study
 
 __all__ = [
     "CRITERION", "FE_METHODS", "METHODS", "SOLID_METHODS", "STUDY_KEYS", "Design", "Study",

@@ -7,7 +7,6 @@ import math
 SOLID_METHODS = ("hex20", "hex8i", "hex8")
 FE_METHODS = ("beam", *SOLID_METHODS)
 METHODS = (*FE_METHODS, "formulas")
-STUDY_KEYS = ("name", "base", "methods", "vary", "designs", "overrides", "output")
 CRITERION = (3.0, 5.0)
 """Paper Sec. 2.3: f1 should lie 3-5 times above the top of the measured band."""
 
