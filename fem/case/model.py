@@ -206,7 +206,11 @@ class OutputSpec:
 
 @dataclass(frozen=True)
 class Case:
-    """A validated case, all in SI; ``raw`` is the mapping after overrides (for echoing)."""
+    """A validated case, all in SI; ``raw`` is the mapping after overrides (for echoing).
+
+    ``reference`` names the published results the outputs compare with (one of
+    :data:`REFERENCES`, such as ``'paper-l35'``), or None for no comparison.
+    """
 
     name: str
     geometry: Geometry
