@@ -14,13 +14,15 @@ import pytest
 import yaml
 from scipy.spatial import cKDTree
 
+from fem.builders import build_mesh, build_model
 from fem.case import load_case, parse_case
 from fem.cli import main
 from fem.errors import CaseError, MeshError
 from fem.mesh import Mesh
-from fem.mesh.io import read_mesh, resolve_roles, surface_nodes
 from fem.mesh.quality import cell_volumes, min_jacobian_ratio
-from fem.model import build_mesh, build_model
+from fem.mesh.read import read_mesh
+from fem.mesh.roles import SelectionError, resolve_roles
+from fem.mesh.topology import boundary_nodes as surface_nodes
 from fem.solve.modal import factor_shifted, solve_modal
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -210,7 +212,7 @@ def test_a_list_unites_selectors_and_tolerance_widens_a_plane(l35_file_mesh) -> 
     ],
 )  # fmt: skip
 def test_bad_set_names_and_empty_selections(l35_file_mesh, sets, key, fragment) -> None:
-    with pytest.raises(CaseError) as info:
+    with pytest.raises(SelectionError) as info:
         _resolve(l35_file_mesh, **sets)
     assert info.value.key == key and fragment in info.value.message
 
@@ -259,7 +261,7 @@ def test_valid_mesh_sets_parse_to_si() -> None:
 
 def _small_hex20(tmp_path: Path) -> Path:
     """A 2 x 1 x 1 box of hex20 cells as VTU with 0/1 point data and integer cell tags."""
-    from fem.mesh.structured import box_mesh
+    from fem.mesh.grid import box_mesh
 
     m = box_mesh(2.0, 1.0, 1.0, 2, 1, 1, "hex20")
     clamp = np.zeros(m.n_nodes, dtype=np.int32)
@@ -353,9 +355,9 @@ def _sets_with(**changes) -> dict:
     ("updates", "copy_mesh", "fragments"),
     [
         ({}, False, ["error: mesh.file: cannot read the mesh file", "no such file"]),
-        ({"file": "mesh/garbage.msh"}, True, ["mesh.file: ", "malformed"]),
+        ({"file": "mesh/garbage.msh"}, True, ["mesh.file: ", "truncated at line 2"]),
         ({"file": "mesh/l35.obj2"}, True, ["mesh.file: ", "does not know the extension"]),
-        ({"element": "tet10"}, True, ["mesh.file: ", "needs 10-node tetrahedra",
+        ({"element": "tet10"}, True, ["mesh.element: ", "needs 10-node tetrahedra",
                                       "set mesh.element to hex20"]),
         (_sets_with(fixed="BOTTOM"), True, ["mesh.sets.fixed: there is no set 'BOTTOM'",
                                             "FIXED, TIP, TOP", "BASE, STRIP"]),
@@ -392,6 +394,9 @@ def test_make_l35_script_rebuilds_the_shipped_hex_meshes(tmp_path: Path) -> None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert module.main(["--hex", "--out", str(tmp_path)]) == 0
+    # the .inp is written from the .msh as jerkfem reads it: the shipped file, byte for byte
+    module.msh_to_inp(MESHES / "l35-hex20.msh", tmp_path / "again.inp")
+    assert (tmp_path / "again.inp").read_bytes() == (MESHES / "l35-hex20.inp").read_bytes()
     for name in ("l35-hex20.msh", "l35-hex20.inp"):
         new = read_mesh(tmp_path / name, "hex20", scale=1e-3)
         old = read_mesh(MESHES / name, "hex20", scale=1e-3)
@@ -403,7 +408,7 @@ def test_make_l35_script_rebuilds_the_shipped_hex_meshes(tmp_path: Path) -> None
 
 
 def test_hex8_abaqus_file_reads_for_hex8_and_hex8i(tmp_path: Path) -> None:
-    from fem.mesh.structured import box_mesh
+    from fem.mesh.grid import box_mesh
 
     m = box_mesh(4.0, 1.0, 1.0, 4, 1, 1, "hex8")
     path = tmp_path / "bar.inp"

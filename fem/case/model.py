@@ -10,6 +10,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from fem.references import REFERENCES as REFERENCE_MODULES
 from fem.units import G_ACCEL
 
 ELEMENTS = ("hex8", "hex8i", "hex20", "beam", "tet10")
@@ -22,8 +23,9 @@ COUPLINGS = ("distributing", "rigid")
 SURFACES = ("top", "bottom", "all")
 METHODS = ("modal", "full")
 AXES = ("x", "y", "z")
-REFERENCES = ("paper-l35",)
-"""The registered references a case may compare with (top-level ``reference``)."""
+REFERENCES: tuple[str, ...] = tuple(REFERENCE_MODULES)
+"""The registered references a case may compare with (top-level ``reference``): the
+names of :data:`fem.references.REFERENCES`."""
 DEFAULT_ACCELERATIONS = tuple(
     g * G_ACCEL for g in (0.1, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0)
 )
@@ -209,7 +211,8 @@ class Case:
     """A validated case, all in SI; ``raw`` is the mapping after overrides (for echoing).
 
     ``reference`` names the published results the outputs compare with (one of
-    :data:`REFERENCES`, such as ``'paper-l35'``), or None for no comparison.
+    :data:`REFERENCES`, such as ``'paper-l35'``; the module is
+    ``fem.references.reference_of(case)``), or None for no comparison.
     """
 
     name: str

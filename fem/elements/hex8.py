@@ -22,8 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 
-CELL_TYPE = "hexahedron"
-N_NODES = 8
+from fem.elements import ELEMENTS
+
+CELL_TYPE = ELEMENTS["hex8"].cell_type  # the facts are declared in fem.elements
+N_NODES = ELEMENTS["hex8"].nodes_per_cell
 STIFFNESS_ORDER = 2
 MASS_ORDER = 2
 
@@ -39,6 +41,12 @@ REFERENCE_NODES = np.array(
         [-1, 1, 1],
     ],
     dtype=float,
+)
+
+#: the 6 faces as corner quadruples, ordered with an outward normal (right-handed)
+FACES = np.array(
+    [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [0, 4, 7, 3], [1, 2, 6, 5]],
+    dtype=np.int64,
 )
 
 
