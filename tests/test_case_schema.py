@@ -39,7 +39,7 @@ REFUSED = [
         "-10 m",
     ),  # fmt: skip
     # counts: checked as numbers before anything becomes an integer
-    ("harmonic.points=10000000", "harmonic.points", "2 to 1000000"),
+    ("harmonic.points=1000000000", "harmonic.points", "2 to 100000000"),
     ("modal.modes=1e400", "modal.modes", "whole number"),
     ("mesh.thickness_layers=100000000000000000000", "mesh.thickness_layers", "1 to 100"),
     # zero damping

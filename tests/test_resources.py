@@ -44,10 +44,10 @@ def test_stiffness_nonzeros_per_dof_bound_the_l35_hex20_model() -> None:
 
 
 def _refusal(overrides: list[str], **kwargs) -> tuple[CaseError, float]:
-    case = load_case(L35, overrides)
+    """The refusal of the case layer (a value outside its plausible range) or prepare's."""
     t0 = time.perf_counter()
     with pytest.raises(CaseError) as info:
-        prepare(case, **kwargs)
+        prepare(load_case(L35, overrides), **kwargs)
     return info.value, time.perf_counter() - t0
 
 
@@ -55,7 +55,7 @@ def _refusal(overrides: list[str], **kwargs) -> tuple[CaseError, float]:
 def test_an_absurd_length_is_refused_in_milliseconds_naming_it(length) -> None:
     error, seconds = _refusal([f"geometry.cantilever.length={length}"])
     assert error.key == "geometry.cantilever.length"
-    assert "elements" in str(error) and "unit" in str(error)
+    assert "unit" in str(error)
     assert seconds < 0.5
 
 

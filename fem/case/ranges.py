@@ -44,7 +44,7 @@ RANGES: dict[str, PlausibleRange] = {
     ),  # fmt: skip
     "angular_velocity": PlausibleRange(1e-3, 1e5, "1e-3 to 1e5 rad/s", "a gyroscope range"),
     "modes": PlausibleRange(1, 1000, "1 to 1000", "a number of modes"),
-    "points": PlausibleRange(2, 1_000_000, "2 to 1000000", "a number of sweep points"),
+    "points": PlausibleRange(2, 100_000_000, "2 to 100000000", "a number of sweep points"),
     "thickness_layers": PlausibleRange(1, 100, "1 to 100", "a number of layers"),
     "render_modes": PlausibleRange(1, 100, "1 to 100", "a number of rendered modes"),
 }
