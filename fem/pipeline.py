@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from fem import closed_forms
 from fem.builders import MeshExtent, build_model, builder_for
+from fem.case import case_warnings, response_warnings
 from fem.closed_forms import ClosedForms
 from fem.constants import RAD_TO_DEG
 from fem.errors import ModelError
@@ -153,7 +154,8 @@ def prepare(
         if warn is not None:
             warn(message)
 
-    # LEAD: call fem.case.case_warnings(case) here (slice h2) and pass each to _warn.
+    for message in case_warnings(case):
+        _warn(message)
     extent = check_mesh_size(case, force)
     # the sweep's cost, before meshing when it does not need the model's real size (a
     # generated mesh's size is estimated; modal superposition does not depend on it)
@@ -237,9 +239,13 @@ def analyse(
             progress,
         )  # fmt: skip
     forms = stages.run("closed forms", closed_forms.evaluate, case)
+    response = response_warnings(case, float(modal.frequencies_hz[0]), static.gyro_rotation)
+    for message in response:
+        if warn is not None:
+            warn(message)
     return Analysis(
         case=case, model=model, modal=modal, static=static, harmonic=harmonic,
-        closed_forms=forms, timings=stages.times, warnings=prepared.warnings,
+        closed_forms=forms, timings=stages.times, warnings=(*prepared.warnings, *response),
     )  # fmt: skip
 
 
