@@ -1,26 +1,48 @@
 """The ``jerkfem`` command line: sub-commands live in ``fem.commands``.
 
-Every user error ends as one sentence on stderr and exit status 2 (3 for a numerical
-failure), never a traceback; ``--debug`` shows tracebacks for bug reports.
+Every user error ends as one sentence on stderr and its exit status (2 bad input, 3
+numerical failure, 73 cannot create the output, 74 I/O error while writing), never a
+traceback; ``--debug`` shows tracebacks for bug reports. Ctrl-C (130) and SIGTERM (143)
+end a command with one line and the previous results unchanged, from the first moment:
+while the program is still importing, a signal ends it at once (nothing is written yet).
 """
 
-from __future__ import annotations
-
-import argparse
-import importlib
 import os
+import signal
 import sys
 
-from fem import __version__
-from fem.commands import COMMANDS
-from fem.commands.common import echo
-from fem.errors import JerkfemError
-
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 EXIT_INTERNAL = 70
+INTERRUPTED = "interrupted: no results were changed."
+TERMINATED = "terminated (SIGTERM): no results were changed."
+
+
+def _exit_during_startup(signum, frame):  # pragma: no cover - timing dependent
+    """Before ``main`` runs (imports): nothing to clean up; one line and the status."""
+    interrupted = signum == signal.SIGINT
+    os.write(2, f"{INTERRUPTED if interrupted else TERMINATED}\n".encode())
+    os._exit(EXIT_INTERRUPTED if interrupted else EXIT_TERMINATED)
+
+
+if __name__ == "__main__" or os.path.basename(sys.argv[0] if sys.argv else "") == "jerkfem":
+    signal.signal(signal.SIGINT, _exit_during_startup)
+    signal.signal(signal.SIGTERM, _exit_during_startup)
+
+import argparse  # noqa: E402  (after the start-up signal handlers)
+import importlib  # noqa: E402
+
+from fem import __version__  # noqa: E402
+from fem.errors import JerkfemError, Terminated  # noqa: E402
+
+
+def echo(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from fem.commands import COMMANDS
+
     parser = argparse.ArgumentParser(
         prog="jerkfem",
         description="Finite-element modal and harmonic analysis of cantilever jerk sensors.",
@@ -33,38 +55,55 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _raise_terminated(signum, frame):
+    """SIGTERM: unwind like Ctrl-C (staging directories and the renderer are cleaned up
+    on the way out); a second signal during the clean-up is ignored."""
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise Terminated()
+
+
+def _raise_interrupt(signum, frame):
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt()
+
+
+def _install_handlers() -> dict | None:
+    try:
+        return {
+            signal.SIGINT: signal.signal(signal.SIGINT, _raise_interrupt),
+            signal.SIGTERM: signal.signal(signal.SIGTERM, _raise_terminated),
+        }
+    except ValueError:  # not the main thread: leave the signals alone
+        return None
+
+
+def _restore_handlers(previous: dict | None) -> None:
+    for signum, handler in (previous or {}).items():
+        signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status.
-
-    Called without ``argv`` (the ``jerkfem`` program), a command that asks for it with
-    ``fast_exit=True`` (``run``) ends the process right here once its files are written
-    and its output flushed: tearing down numba, scipy, pint and matplotlib would take
-    another 0.5 s for nothing (not under a profiler or tracer: see :func:`_observed`).
-    """
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    args.from_shell = argv is None  # the process is this command (timings count its startup)
-    code = _dispatch(args)
-    if args.from_shell and getattr(args, "fast_exit", False) and not _observed():
-        _exit_now(code)
-    return code
-
-
-def _observed() -> bool:
-    """True under a profiler or tracer (cProfile, coverage, a debugger), whose results
-    are written at the interpreter's exit, or with ``JERKFEM_FULL_EXIT`` set."""
-    return bool(sys.getprofile() or sys.gettrace() or os.environ.get("JERKFEM_FULL_EXIT"))
-
-
-def _exit_now(code: int) -> None:
-    """End the process with ``code`` without the interpreter's teardown: every file is
-    closed by now, so only the standard streams need flushing."""
-    for stream in (sys.stdout, sys.stderr):
+    """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status."""
+    previous = _install_handlers()
+    try:
         try:
-            stream.flush()
-        except (OSError, ValueError):  # a closed pipe: nothing more can reach it anyway
-            pass
-    os._exit(code)
+            args = build_parser().parse_args(argv)
+        except KeyboardInterrupt as exc:
+            return _interrupted(exc)
+        args.from_shell = argv is None  # the process is this command
+        return _dispatch(args)
+    except KeyboardInterrupt as exc:  # between the steps above
+        return _interrupted(exc)
+    finally:
+        _restore_handlers(previous)
+
+
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    terminated = isinstance(exc, Terminated)
+    echo(TERMINATED if terminated else INTERRUPTED)
+    return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
 
 
 def _dispatch(args: argparse.Namespace) -> int:
@@ -75,9 +114,8 @@ def _dispatch(args: argparse.Namespace) -> int:
             raise
         echo(f"error: {exc}")
         return exc.exit_code
-    except KeyboardInterrupt:
-        echo("interrupted: no results were changed.")
-        return EXIT_INTERRUPTED
+    except KeyboardInterrupt as exc:
+        return _interrupted(exc)
     except MemoryError:
         if args.debug:
             raise

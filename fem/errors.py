@@ -34,3 +34,21 @@ class SolverError(JerkfemError):
     """A numerical solve failed (no convergence, singular factorization, NaN result)."""
 
     exit_code = 3
+
+
+class OutputError(JerkfemError):
+    """The results cannot be written where asked: ``--out`` names a file, a directory
+    jerkfem did not write, or a place without write permission (EX_CANTCREAT)."""
+
+    exit_code = 73
+
+
+class OutputIOError(JerkfemError):
+    """Writing the results failed part-way (disk full, I/O error); the previous results
+    are unchanged (EX_IOERR)."""
+
+    exit_code = 74
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived (``timeout``, a service manager): handled like Ctrl-C, exit 143."""

@@ -11,29 +11,19 @@ and later) picks one at run time: X11 (GLX) when there is a display, else EGL, e
 OSMesa. On a machine without a display it therefore needs Mesa's EGL libraries (Debian:
 ``apt-get install -y libegl1 libegl-mesa0 libgl1-mesa-dri``) or OSMesa
 (``libosmesa6``); with neither, VTK crashes the process with a segmentation fault rather
-than raising. So :func:`render_safely` renders in a child process, which sets
-``VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow`` when there is no ``DISPLAY`` (skipping the
-failing X11 attempt and its warning), and turns any failure into ``False`` and one line
-of warning: a run never dies because of graphics. See docs/meshes-and-rendering.md.
+than raising. So jerkfem draws only in a worker process (:mod:`fem.io.render_pool`),
+which asks for EGL when there is no ``DISPLAY`` (:func:`headless_environment`); a crash
+there costs one warning line, never the run. See docs/meshes-and-rendering.md.
 
-Command line::
-
-    python -m fem.render JOBS.json      # JOBS.json: {"jobs": [...], "results": PATH}
-    python -m fem.render -              # the serving child of Renderer (render_safely)
+This module is the drawing: it runs in whatever process calls it.
 """
 
 from __future__ import annotations
 
 import contextlib
 import csv
-import json
 import os
 import re
-import shutil
-import subprocess
-import sys
-import tempfile
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -55,7 +45,7 @@ __all__ = [
     "render_jobs",
     "render_mode",
     "render_probe",
-    "render_safely",
+    "thumbnail_png",
 ]
 
 
@@ -224,11 +214,8 @@ def _plot(
         plotter.render()
         if png is None:  # a warm-up: the picture stays in memory
             plotter.screenshot(None, return_img=True)
-        else:
-            png = Path(png)
-            tmp = png.with_name(f".{png.stem}.tmp.png")
-            plotter.screenshot(str(tmp))
-            tmp.replace(png)
+        else:  # into a staging directory or a temporary name (fem.io.staging)
+            plotter.screenshot(str(png))
     finally:
         if own:
             canvas.close()
@@ -244,7 +231,7 @@ def _is_volume(grid) -> bool:
 
 
 def render_mode(
-    vtu_path: str | os.PathLike,
+    source: str | os.PathLike | Any,
     mode: int,
     png: str | os.PathLike,
     scale: float | None = None,
@@ -254,21 +241,24 @@ def render_mode(
     canvas: _Canvas | None = None,
     grids: dict[str, Any] | None = None,
 ) -> float:
-    """Render mode ``mode`` (1-based) of ``modes.vtu`` into ``png``; returns the scale.
+    """Render mode ``mode`` (1-based) of ``source`` (``modes.vtu``, or a grid with point
+    vectors ``mode_N``) into ``png``; returns the scale.
 
     ``scale`` multiplies the stored (max-normalised) shape; by default the largest
     displacement is drawn as 12 % of the model size. The frequency in the title comes from
     ``frequency_hz`` or the ``modes.csv`` next to the VTU file. Renders in this process:
-    use :func:`render_safely` where a missing OpenGL could crash it. ``canvas`` and
+    use :mod:`fem.io.render_pool` where a missing OpenGL could crash it. ``canvas`` and
     ``grids`` (a cache of the meshes read, by path) let many calls share one plotter.
     """
-    grid = _read(vtu_path, grids)
+    grid = _read(source, grids)
     name = f"mode_{mode}"
     if name not in grid.point_data:
         have = sorted(int(k.split("_")[1]) for k in grid.point_data if re.fullmatch(r"mode_\d+", k))
-        raise KeyError(f"no {name} in {vtu_path}; it has modes {have}")
+        raise KeyError(f"no {name} in {_what(source)}; it has modes {have}")
     u = np.asarray(grid.point_data[name], dtype=float)
-    f = frequency_hz if frequency_hz is not None else mode_frequencies(vtu_path).get(mode)
+    f = frequency_hz
+    if f is None and isinstance(source, (str, os.PathLike)):
+        f = mode_frequencies(source).get(mode)
     title = f"Mode {mode}" + (f": {f:.2f} Hz" if f is not None else "")
     return _plot(
         grid, u, np.linalg.norm(u, axis=1), "displacement (normalised)", title, png, scale,
@@ -277,7 +267,7 @@ def render_mode(
 
 
 def render_probe(
-    vtu_path: str | os.PathLike,
+    source: str | os.PathLike | Any,
     frequency_hz: float,
     png: str | os.PathLike,
     scale: float | None = None,
@@ -292,10 +282,10 @@ def render_probe(
     amplitude in mm per G of base acceleration. Returns the scale used. ``canvas`` and
     ``grids`` as for :func:`render_mode`.
     """
-    grid = _read(vtu_path, grids)
+    grid = _read(source, grids)
     fields = probe_fields(list(grid.point_data))
     if not fields:
-        raise KeyError(f"{vtu_path} holds no probe fields (u_per_G_<f>Hz_real)")
+        raise KeyError(f"{_what(source)} holds no probe fields (u_per_G_<f>Hz_real)")
     f = min(fields, key=lambda x: abs(x - frequency_hz))
     tag = fields[f]
     u = np.asarray(grid.point_data[f"{tag}_real"], float) + 1j * np.asarray(
@@ -310,16 +300,37 @@ def render_probe(
     )  # fmt: skip
 
 
-def _read(vtu_path: str | os.PathLike, grids: dict[str, Any] | None):
-    """The mesh of a VTU file, from ``grids`` when it was read before (or into it)."""
+def _what(source) -> str:
+    return str(source) if isinstance(source, (str, os.PathLike)) else "the mesh"
+
+
+def _read(source, grids: dict[str, Any] | None):
+    """The mesh to draw: ``source`` itself (a pyvista grid), or the mesh of a VTU file
+    (from ``grids`` when it was read before, or into it)."""
     import pyvista as pv
 
-    key = str(vtu_path)
+    if not isinstance(source, (str, os.PathLike)):
+        return source
+    key = str(source)
     if grids is None:
         return pv.read(key)
     if key not in grids:
         grids[key] = pv.read(key)
     return grids[key]
+
+
+def grid_from_arrays(
+    points: np.ndarray, cell_type: str, cells: np.ndarray, point_data: dict[str, np.ndarray]
+):
+    """A pyvista grid from a mesh's arrays (meshio cell type names and node order, as in
+    the VTU files jerkfem writes) with point-data arrays."""
+    import meshio
+    import pyvista as pv
+
+    grid = pv.from_meshio(meshio.Mesh(points, [(cell_type, cells)]))
+    for name, values in point_data.items():
+        grid.point_data[name] = np.asarray(values, dtype=float)
+    return grid
 
 
 def render_jobs(
@@ -330,8 +341,11 @@ def render_jobs(
 
     A job is ``{"kind": "mode", "vtu": PATH, "mode": N, "png": PATH, "scale": S|None,
     "camera": C|None, "frequency_hz": F|None}`` or ``{"kind": "probe", "vtu": PATH,
-    "frequency_hz": F, "png": PATH, "scale": ..., "camera": ...}``; either may ask for
-    ``"thumbnail": {"png": PATH, "width": W}`` too (see :func:`thumbnail_png`).
+    "frequency_hz": F, "png": PATH, "scale": ..., "camera": ...}``; instead of ``"vtu"``
+    a job may carry the mesh itself, ``"mesh": {"points", "cell_type", "cells",
+    "point_data"}`` (the arguments of :func:`grid_from_arrays`; one grid is built per
+    distinct dict); either may ask for ``"thumbnail": {"png": PATH, "width": W}`` too (see
+    :func:`thumbnail_png`).
     """
     results = []
     grids: dict[str, Any] = {}
@@ -342,14 +356,21 @@ def render_jobs(
                 if canvas is None:
                     canvas = _Canvas()
                 shared = {"canvas": canvas, "grids": grids}
+                source = job.get("vtu")
+                if source is None:  # a mesh sent as arrays: built once for all its jobs
+                    mesh = job["mesh"]
+                    key = f"mesh-{id(mesh)}"
+                    if key not in grids:
+                        grids[key] = grid_from_arrays(**mesh)
+                    source = grids[key]
                 if job["kind"] == "mode":
                     s = render_mode(
-                        job["vtu"], int(job["mode"]), job["png"], job.get("scale"),
+                        source, int(job["mode"]), job["png"], job.get("scale"),
                         job.get("camera"), job.get("frequency_hz"), **shared,
                     )  # fmt: skip
                 else:
                     s = render_probe(
-                        job["vtu"], float(job["frequency_hz"]), job["png"], job.get("scale"),
+                        source, float(job["frequency_hz"]), job["png"], job.get("scale"),
                         job.get("camera"), **shared,
                     )  # fmt: skip
                 result = {"ok": True, "png": str(job["png"]), "scale": s}
@@ -398,7 +419,7 @@ def _line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {' '.join(str(exc).split())}"[:300]
 
 
-# --------------------------------------------------------------------------- safe wrapper
+# --------------------------------------------------------------------------- worker set-up
 
 
 def headless_environment(env: dict[str, str] | None = None) -> dict[str, str]:
@@ -408,260 +429,6 @@ def headless_environment(env: dict[str, str] | None = None) -> dict[str, str]:
     if not env.get("DISPLAY") and not env.get("WAYLAND_DISPLAY"):
         env.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     return env
-
-
-_FIX = (
-    "on a machine without a display install Mesa's EGL (apt-get install -y libegl1 "
-    "libegl-mesa0 libgl1-mesa-dri), see docs/meshes-and-rendering.md"
-)
-#: environment of a serving renderer: the parent it dies with, and the parent's private
-#: directory, which it removes when the parent dies first
-_PARENT_ENV = "JERKFEM_RENDER_PARENT"
-_SCRATCH_ENV = "JERKFEM_RENDER_SCRATCH"
-#: the file in that directory that hands a serving renderer its jobs
-_JOBS = "jobs.json"
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
-
-
-class Renderer:
-    """A rendering child process started ahead of its jobs.
-
-    :meth:`start` launches ``python -m fem.render -``: the child imports pyvista, opens its
-    OpenGL context and draws one small warm-up picture (compiling the shaders) while the
-    parent goes on, for instance meshing and solving; :meth:`submit` hands it the jobs (a
-    ``jobs.json`` in the private directory ``scratch``, which the child polls for) and
-    :meth:`results` waits for its ``results.json``. As with
-    :func:`render_safely`, a child that crashes or hangs costs one warning line through
-    ``warn`` and no PNGs, never an error. The child stays until :meth:`close` (also on
-    leaving a ``with`` block, so on any exception or Ctrl-C) kills it; a parent killed
-    outright takes the child with it (``PR_SET_PDEATHSIG`` on Linux, else within 0.2 s),
-    which then removes the parent's private directory.
-    ``times`` holds the child's own ``startup_s`` and ``render_s`` once it has finished.
-    """
-
-    def __init__(self, warn: Callable[[str], None] | None = None, timeout: float = 300.0):
-        self.warn = warn or (lambda s: None)
-        self.timeout = timeout
-        self.times: dict[str, float] = {}
-        self._proc: subprocess.Popen | None = None
-        self._tmp: tempfile.TemporaryDirectory | None = None
-        self._stderr = None
-        self._jobs: list[dict[str, Any]] | None = None
-        self._failed = False
-        self._deadline = 0.0
-
-    def __enter__(self) -> Renderer:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    @property
-    def scratch(self) -> Path:
-        """A private directory that lives until :meth:`close` (for files the jobs read)."""
-        if self._tmp is None:
-            self._tmp = tempfile.TemporaryDirectory(prefix="jerkfem-render-")
-        return Path(self._tmp.name)
-
-    def start(self) -> Renderer:
-        """Launch the child (a failure to launch is a warning, at :meth:`results`)."""
-        self._stderr = tempfile.TemporaryFile(dir=self.scratch)
-        env = headless_environment()
-        env[_PARENT_ENV] = str(os.getpid())
-        env[_SCRATCH_ENV] = str(self.scratch)
-        try:
-            self._proc = subprocess.Popen(
-                _child_command(Path("-")), stdin=subprocess.DEVNULL,
-                stdout=subprocess.DEVNULL, stderr=self._stderr, env=env,
-            )  # fmt: skip
-        except OSError as exc:
-            self._fail(f"cannot start the renderer ({_line(exc)}); no PNG renderings.")
-        return self
-
-    def submit(self, jobs: Sequence[dict[str, Any]]) -> None:
-        """Send the jobs (see :func:`render_jobs`); returns at once."""
-        if self._proc is None and not self._failed:
-            self.start()
-        self._jobs = [dict(j, vtu=str(j["vtu"]), png=str(j["png"])) for j in jobs]
-        self._deadline = time.monotonic() + self.timeout
-        if self._proc is None:
-            return
-        # a file, not a pipe: writing to the pipe of a crashed child would raise SIGPIPE,
-        # which kills a host process that does not ignore it (gmsh resets it, say)
-        message = {"jobs": self._jobs, "results": str(self._results_path())}
-        _write_atomic(self.scratch / _JOBS, json.dumps(message))
-
-    def results(self) -> list[dict[str, Any]] | None:
-        """Wait for the submitted jobs; the per-job results, or ``None`` (with one warning
-        line) when the child crashed, failed or timed out."""
-        if self._jobs is None:
-            self.submit([])
-        if self._failed:
-            return None
-        if not self._jobs:
-            return []
-        proc, out = self._proc, self._results_path()
-        while not out.is_file() and proc.poll() is None:  # the child stays once it is done
-            if time.monotonic() > self._deadline:
-                self.close()
-                return self._fail(
-                    f"rendering timed out after {self.timeout:g} s; no PNG renderings ({_FIX})."
-                )
-            time.sleep(0.01)
-        if not out.is_file():
-            why = _exit_reason(proc.returncode)
-            last = _last_line(self._read_stderr())
-            return self._fail(
-                f"the renderer {why}{f' ({last})' if last else ''}; no PNG renderings "
-                f"were made: {_FIX}."
-            )
-        reply = json.loads(out.read_text(encoding="utf-8"))
-        self.times = dict(reply.get("times", {}))
-        results = reply["results"]
-        for r in results:
-            if not r.get("ok"):
-                self.warn(f"could not render {Path(r['png']).name}: {r.get('error')}.")
-        return results
-
-    def close(self) -> None:
-        """Kill the child if it still runs, and remove its temporary files."""
-        proc, self._proc = self._proc, None
-        if proc is not None:
-            if proc.poll() is None:
-                proc.kill()
-            proc.wait()
-        if self._stderr is not None:
-            self._stderr.close()
-            self._stderr = None
-        if self._tmp is not None:
-            self._tmp.cleanup()
-            self._tmp = None
-
-    def _results_path(self) -> Path:
-        return self.scratch / "results.json"
-
-    def _read_stderr(self) -> str:
-        if self._stderr is None:
-            return ""
-        self._stderr.seek(0)
-        return self._stderr.read().decode("utf-8", "replace")
-
-    def _fail(self, message: str) -> None:
-        self._failed = True
-        self.warn(message)
-        return None
-
-
-def render_safely(
-    jobs: Sequence[dict[str, Any]],
-    warn: Callable[[str], None] | None = None,
-    timeout: float = 300.0,
-) -> list[dict[str, Any]] | None:
-    """Run :func:`render_jobs` in a child process that may crash without harming us.
-
-    Returns the per-job results, or ``None`` when rendering is impossible (the child
-    crashed, for instance with SIGSEGV for want of an OpenGL library, or timed out); in
-    that case, and for each failed job, ``warn`` gets one line.
-    """
-    if not jobs:
-        return []
-    with Renderer(warn, timeout) as renderer:
-        renderer.start()
-        renderer.submit(jobs)
-        return renderer.results()
-
-
-def _child_command(spec: Path) -> list[str]:
-    """The renderer's command line (a seam for tests that simulate a crash)."""
-    return [sys.executable, "-m", "fem.render", str(spec)]
-
-
-def _exit_reason(code: int) -> str:
-    if code < 0:
-        import signal
-
-        try:
-            name = signal.Signals(-code).name
-        except ValueError:
-            name = f"signal {-code}"
-        return f"crashed ({name})"
-    return f"failed (exit status {code})"
-
-
-def _last_line(text: str) -> str:
-    """The last informative stderr line (VTK warnings are wrapped in colour codes)."""
-    clean = re.sub(r"\x1b\[[0-9;]*m", "", text or "")
-    lines = [ln.strip() for ln in clean.splitlines() if ln.strip()]
-    if not lines:
-        return ""
-    line = lines[-1]
-    m = re.search(r"(WARN|ERR)\|\s*(.*)", line)
-    return (m.group(2) if m else line)[:200]
-
-
-def _follow_parent() -> int | None:
-    """Make this serving child end when the parent that started it is gone: on Linux at
-    once, by ``PR_SET_PDEATHSIG`` (SIGUSR1, which nothing else sends it: the child removes
-    the parent's private directory and exits); elsewhere by polling its parent. The death
-    signal comes when the parent's *thread* that started the child ends, which is why a
-    :class:`Renderer` must be started by a thread that outlives it. Returns the parent's
-    pid."""
-    import signal
-
-    def parent_died(signum, frame):
-        signal.signal(signum, signal.SIG_IGN)  # once: the way out must not be cut short
-        _remove_scratch()
-        sys.exit(0)
-
-    parent = os.environ.get(_PARENT_ENV)
-    pid = int(parent) if parent else None
-    signal.signal(signal.SIGUSR1, parent_died)
-    try:
-        import ctypes
-
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGUSR1)  # 1: PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-    if _orphaned(pid):  # it died before prctl took effect
-        _remove_scratch()
-        sys.exit(0)
-    return pid
-
-
-def _remove_scratch() -> None:
-    """Remove the dead parent's private directory (nobody else will)."""
-    scratch = os.environ.get(_SCRATCH_ENV)
-    if scratch:
-        shutil.rmtree(scratch, ignore_errors=True)
-
-
-def _orphaned(parent: int | None) -> bool:
-    return parent is not None and os.getppid() != parent
-
-
-def _wait_for_jobs(parent: int | None) -> dict[str, Any] | None:
-    """The parent's jobs message, once it is written (see :meth:`Renderer.submit`);
-    ``None`` when the parent dies first."""
-    path = Path(os.environ.get(_SCRATCH_ENV, ".")) / _JOBS
-    while not path.is_file():
-        if _orphaned(parent) or parent is None:
-            return None
-        time.sleep(0.01)
-    return json.loads(path.read_text(encoding="utf-8"))
-
-
-def _outlive(parent: int | None) -> None:
-    """Wait until the parent kills this child (it has read the results and may still need
-    the files in its private directory) or dies (then remove that directory)."""
-    while parent is not None and not _orphaned(parent):
-        time.sleep(0.2)  # the death signal, where there is one, ends this at once
-    if parent is not None:
-        _remove_scratch()
 
 
 def _warm_up(canvas: _Canvas) -> None:
@@ -681,53 +448,3 @@ def _warm_up(canvas: _Canvas) -> None:
     )  # fmt: skip
 
 
-def _cpu() -> float:
-    """User plus system CPU seconds of this process so far."""
-    t = os.times()
-    return t.user + t.system
-
-
-def _serve() -> int:
-    """``python -m fem.render -``: warm up, then render the jobs the parent sends."""
-    t0 = time.perf_counter()
-    parent = _follow_parent()
-    canvas = None
-    try:
-        try:
-            canvas = _Canvas()
-            _warm_up(canvas)
-        except Exception:  # then each job reports the error it meets
-            canvas = None
-        startup = time.perf_counter() - t0
-        spec = _wait_for_jobs(parent)
-        if spec is None:  # the parent died first
-            _remove_scratch()
-            return 0
-        if not spec["jobs"]:  # the parent needs no pictures after all
-            return 0
-        t1 = time.perf_counter()
-        results = render_jobs(spec["jobs"], canvas)
-        times = {"startup_s": startup, "render_s": time.perf_counter() - t1, "cpu_s": _cpu()}
-        _write_atomic(Path(spec["results"]), json.dumps({"results": results, "times": times}))
-        _outlive(parent)  # the parent waits for that file, then kills us; or we clean up
-    except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent reports
-        return 130
-    finally:
-        if _orphaned(parent):
-            _remove_scratch()
-        if canvas is not None:
-            canvas.close()
-    return 0
-
-
-def _main(argv: Sequence[str]) -> int:
-    if list(argv) == ["-"]:
-        return _serve()
-    spec = json.loads(Path(argv[0]).read_text(encoding="utf-8"))
-    results = render_jobs(spec["jobs"])
-    Path(spec["results"]).write_text(json.dumps(results), encoding="utf-8")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(_main(sys.argv[1:]))

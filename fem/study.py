@@ -793,19 +793,17 @@ def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
     axes[0][0].legend(fontsize=7)
     fig.suptitle(f"{study.name}: f1 by method")
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120)
+    fig.savefig(path, dpi=120)  # into a staging directory
     plt.close(fig)
-    tmp.replace(path)
 
 
 def write_study(
     directory: Path, study: Study, rows: Sequence[dict], elapsed_s: float | None = None
 ) -> None:
     """study.csv, study.md and f1.png into ``directory`` (a staging directory)."""
-    from fem.io.staging import write_text_atomic
+    from fem.io.staging import write_text
 
     d = Path(directory)
     write_study_csv(d / "study.csv", study, rows)
-    write_text_atomic(d / "study.md", study_markdown(study, rows, elapsed_s))
+    write_text(d / "study.md", study_markdown(study, rows, elapsed_s))
     plot_f1(d / "f1.png", study, rows)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from fem.commands.common import add_case_arguments, echo
+from fem.io.staging import write_text
 
 DEFAULT_ELEMENTS = ("hex8", "hex8i", "hex20", "beam")
 DEFAULT_SIZES_MM = (4.0, 2.0, 1.0, 0.5)
@@ -56,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     from fem.case import load_case
     from fem.convergence import refine, steps_from, summarize
     from fem.errors import CaseError
+    from fem.io.staging import staged_directory, writing
 
     case = load_case(args.case, args.overrides)
     try:
@@ -63,17 +65,19 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise CaseError("--layers", str(exc)) from None
     out = args.out if args.out is not None else Path("results") / f"{case.name}-convergence"
-    rows = {}
-    notes = []
-    for el in args.elements:
-        if el == "beam" and not beam_available():
-            notes.append("beam: not available (fem.beam_model is missing)")
-            echo(f"  {notes[-1]}")
-            continue
-        rows[el] = refine(args.case, el, steps, args.overrides, echo=echo)
-    summary = summarize(rows)
-    refs = closed_form(case)
-    text = write_report(case.name, rows, summary, refs, out, notes)
+    with staged_directory(out, "convergence") as stage:  # the destination is checked first
+        rows = {}
+        notes = []
+        for el in args.elements:
+            if el == "beam" and not beam_available():
+                notes.append("beam: not available (fem.beam_model is missing)")
+                echo(f"  {notes[-1]}")
+                continue
+            rows[el] = refine(args.case, el, steps, args.overrides, echo=echo)
+        summary = summarize(rows)
+        refs = closed_form(case)
+        with writing(out):
+            text = write_report(case.name, rows, summary, refs, stage, notes, shown=out)
     print(text)
     return 0
 
@@ -278,27 +282,24 @@ def write_report(
     out: Path,
     notes: Sequence[str] = (),
     echo_fn: Callable[[str], None] = echo,
+    shown: Path | None = None,
 ) -> str:
-    """Write csv, json, md and png into ``out``; returns the Markdown text."""
+    """Write csv, json, md and png into ``out`` (made if need be; the command gives a
+    staging directory, see :mod:`fem.io.staging`); returns the Markdown text. ``shown``:
+    the directory named in the closing line (default ``out``)."""
     out.mkdir(parents=True, exist_ok=True)
     flat = [r.as_dict() for rs in rows.values() for r in rs]
     if flat:
-        tmp = out / "convergence.csv.tmp"
-        with open(tmp, "w", newline="") as f:
+        with open(out / "convergence.csv", "w", newline="", encoding="utf-8") as f:
             w = csv.DictWriter(f, fieldnames=list(flat[0]))
             w.writeheader()
             w.writerows(flat)
-        tmp.replace(out / "convergence.csv")
     data = {"case": name, "rows": flat, "summary": summary, "closed_form": refs,
             "notes": list(notes)}  # fmt: skip
-    tmp = out / "convergence.json.tmp"
-    tmp.write_text(json.dumps(data, indent=2, default=float))
-    tmp.replace(out / "convergence.json")
+    write_text(out / "convergence.json", json.dumps(data, indent=2, default=float))
     text = markdown(name, rows, summary, refs, notes)
-    tmp = out / "convergence.md.tmp"
-    tmp.write_text(text)
-    tmp.replace(out / "convergence.md")
+    write_text(out / "convergence.md", text)
     if flat:
         plot(name, rows, summary, out / "convergence.png")
-    echo_fn(f"wrote {out}/convergence.{{csv,json,md,png}}")
+    echo_fn(f"wrote {shown or out}/convergence.{{csv,json,md,png}}")
     return text

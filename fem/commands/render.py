@@ -2,7 +2,9 @@
 
 Reads ``DIR/modes.vtu`` (``--mode N``, the default is mode 1) or ``DIR/harmonic.vtu``
 (``--probe FREQ``: the probe frequency nearest FREQ) and writes a PNG, off-screen, in a
-child process (see :mod:`fem.render`), so it works on machines without a display.
+worker process (see :mod:`fem.io.render_pool`), so it works on machines without a display.
+It never replaces a file it did not write: into DIR only when DIR is a results directory
+(its manifest lists the new PNG), with ``--out`` only a new file or one jerkfem wrote.
 """
 
 from __future__ import annotations
@@ -71,7 +73,9 @@ def _probe_frequency(text: str) -> float:
 
 def run(args) -> int:
     from fem.errors import CaseError, JerkfemError
-    from fem.render import probe_fields, render_safely
+    from fem.io.render_pool import render_once
+    from fem.io.staging import add_to_manifest, staged_file, writing
+    from fem.render import probe_fields
 
     d = args.results
     if not d.is_dir():
@@ -125,14 +129,48 @@ def run(args) -> int:
         png = args.out or d / f"probe_{nearest:g}Hz.png"
         job = {"kind": "probe", "vtu": vtu, "frequency_hz": nearest, "png": png}
     job.update(scale=args.scale, camera=args.camera)
-    if Path(png).parent and not Path(png).parent.is_dir():
-        raise CaseError("--out", f"the folder {str(Path(png).parent)!r} does not exist.")
+    png = Path(png)
+    if not png.parent.is_dir():
+        raise CaseError("--out", f"the folder {str(png.parent)!r} does not exist.")
+    listed = check_png_destination(png, "--out" if args.out else "DIR")
     warnings: list[str] = []
-    results = render_safely([job], warn=warnings.append)
-    if not results or not results[0].get("ok"):
-        raise JerkfemError(
-            "cannot render: " + (warnings[0] if warnings else "the renderer failed.")
-        )
+    with writing(png, "--out" if args.out else "DIR"), staged_file(png) as tmp:
+        results = render_once([dict(job, png=tmp)], warn=warnings.append)
+        if not results or not results[0].get("ok"):
+            raise JerkfemError(
+                "cannot render: " + (warnings[0] if warnings else "the renderer failed.")
+            )
+    if listed:
+        with writing(png.parent, "DIR"):
+            add_to_manifest(png.parent, [png.name])
     echo(f"wrote {png} (deformation scale {results[0]['scale']:.4g})")
     print(png)
     return 0
+
+
+def check_png_destination(png: Path, option: str) -> bool:
+    """Refuse to overwrite a file jerkfem did not write, or to write where it cannot;
+    True when ``png``'s folder is a results directory (its manifest gets the PNG)."""
+    import os
+
+    from fem.errors import OutputError
+    from fem.io.staging import read_manifest
+
+    manifest = read_manifest(png.parent)
+    ours = manifest is not None and png.name in manifest["files"]
+    if png.exists() and not (png.is_file() and ours):
+        raise OutputError(
+            f"{option}: {str(png)!r} exists and jerkfem did not write it; give another "
+            "file name with --out (jerkfem never replaces a file it did not write)."
+        )
+    if manifest is None and option == "DIR":
+        raise OutputError(
+            f"DIR: {str(png.parent)!r} is not a results directory jerkfem wrote; give the "
+            "PNG's name with --out."
+        )
+    if not os.access(png.parent, os.W_OK | os.X_OK):
+        raise OutputError(
+            f"{option}: cannot write into {str(png.parent)!r} (permission denied or a "
+            "read-only file system); give a PNG name elsewhere with --out."
+        )
+    return manifest is not None

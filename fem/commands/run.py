@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import os
 import time
 from pathlib import Path
 
@@ -27,22 +26,11 @@ def register(sub) -> None:
         action="store_true",
         help="run even when the memory estimate says the factorization will not fit",
     )
-    p.set_defaults(func=run, fast_exit=True)
+    p.set_defaults(func=run)
 
 
-def process_age() -> float:
-    """Seconds since this process started (Linux; 0.0 where /proc cannot tell), to 10 ms."""
-    try:
-        with open("/proc/self/stat", encoding="ascii") as fh:
-            fields = fh.read().rsplit(")", 1)[1].split()
-        started = int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22: start time
-        return max(time.clock_gettime(time.CLOCK_BOOTTIME) - started, 0.0)
-    except (OSError, ValueError, IndexError, AttributeError):
-        return 0.0
-
-
-def print_modes(an) -> None:
-    m = an.modal
+def print_modes(analysis) -> None:
+    m = analysis.modal
     print(f"{'mode':>4}  {'frequency (Hz)':>14}  {'eff. mass z':>11}  {'eff. mass y':>11}")
     for i, f in enumerate(m.frequencies_hz):
         fz, fy = m.effective_mass_fraction[i, 2], m.effective_mass_fraction[i, 1]
@@ -51,41 +39,34 @@ def print_modes(an) -> None:
 
 def run(args) -> int:
     t0 = time.perf_counter()
-    stages = {}
-    if getattr(args, "from_shell", False):  # interpreter, CLI imports and argument parsing
-        stages["startup"] = process_age()
     from fem.case import case_hash, load_case
 
     case = load_case(args.case, args.overrides)
     sha = case_hash(args.case, args.overrides)
-    stages["load case"] = time.perf_counter() - t0
+    stages = {"load case": time.perf_counter() - t0}
     from fem.io.renders import ModeRenderings
+    from fem.io.staging import staged_directory, writing
 
     out = args.out if args.out is not None else Path("results") / case.name
-    echo(f"jerkfem {__version__}: {case.name} ({case.mesh.element}) -> {out}/")
-    # the renderer child imports pyvista and opens its OpenGL context while we solve,
-    # and renders the modes as soon as they exist; leaving the block (an error, Ctrl-C)
-    # kills it if it still runs
-    with contextlib.ExitStack() as stack:
-        renderings = ModeRenderings.start(case, echo)
+    # the destination is checked (and the staging directory made) before any work; the
+    # renderer worker imports pyvista and opens its OpenGL context while we solve; leaving
+    # the blocks (an error, Ctrl-C, SIGTERM) ends the worker and removes the staging
+    with staged_directory(out, "run") as stage, contextlib.ExitStack() as stack:
+        echo(f"jerkfem {__version__}: {case.name} ({case.mesh.element}) -> {out}/")
+        renderings = ModeRenderings.start(case, echo, cleanup=stage)
         if renderings is not None:
             stack.enter_context(renderings)
-        t1 = time.perf_counter()
+        from fem.io.outputs import write_outputs
         from fem.pipeline import analyse
 
-        stages["imports"] = time.perf_counter() - t1
-        an = analyse(
-            case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"),
-            on_modal=None if renderings is None else renderings.submit,
-        )  # fmt: skip
-        t2 = time.perf_counter()
-        from fem.io.outputs import write_outputs
-        from fem.io.staging import staged_directory
-
-        stages["imports"] += time.perf_counter() - t2
-        with staged_directory(out) as stage:
-            data = write_outputs(an, stage, sha, echo=echo, renderings=renderings, timings=stages)
-    print_modes(an)
+        analysis = analyse(
+            case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}")
+        )
+        with writing(out):  # disk full, permissions: one sentence, exit 74 or 73
+            data = write_outputs(
+                analysis, stage, sha, echo=echo, renderings=renderings, timings=stages
+            )
+    print_modes(analysis)
     s = data["static_1g"]
     print(
         f"static 1 G: tip deflection {s['tip_deflection_mm']:.5f} mm, gyroscope rotation "

@@ -40,7 +40,7 @@ def run(args) -> int:
     import sys
 
     from fem.errors import CaseError
-    from fem.io.staging import staged_directory
+    from fem.io.staging import staged_directory, writing
     from fem.study import load_study, run_dask, run_serial, write_study
 
     t0 = time.perf_counter()
@@ -59,13 +59,14 @@ def run(args) -> int:
         f"{where} -> {out}/"
     )
     progress = not args.no_progress and sys.stderr.isatty()
-    if args.serial:
-        rows = run_serial(study, progress=progress)
-    else:
-        rows = run_dask(study, args.scheduler, args.workers, progress=progress)
-    elapsed = time.perf_counter() - t0
-    with staged_directory(out) as stage:
-        write_study(stage, study, rows, elapsed)
+    with staged_directory(out, "study") as stage:  # the destination is checked first
+        if args.serial:
+            rows = run_serial(study, progress=progress)
+        else:
+            rows = run_dask(study, args.scheduler, args.workers, progress=progress)
+        elapsed = time.perf_counter() - t0
+        with writing(out):
+            write_study(stage, study, rows, elapsed)
     print((Path(out) / "study.md").read_text(encoding="utf-8"))
     failed = [r for r in rows if r.get("error")]
     for r in failed:

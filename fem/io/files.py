@@ -1,4 +1,7 @@
-"""Plain result files: JSON, CSV tables and VTU meshes with point data."""
+"""Plain result files: JSON, CSV tables and VTU meshes with point data.
+
+They are written directly: callers write into a staging directory
+(:func:`fem.io.staging.staged_directory`), whose swap makes the whole set atomic."""
 
 from __future__ import annotations
 
@@ -13,7 +16,7 @@ import meshio
 import numpy as np
 
 from fem.errors import SolverError
-from fem.io.staging import write_text_atomic
+from fem.io.staging import write_text
 from fem.mesh import Mesh
 
 
@@ -38,7 +41,7 @@ def _jsonable(value):
 
 def write_json(path: Path, data: Mapping) -> None:
     """Pretty JSON; NaN or Inf anywhere is an error, never a file."""
-    write_text_atomic(path, json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n")
+    write_text(path, json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n")
 
 
 def write_csv(path: Path, columns: Mapping[str, Sequence]) -> None:
@@ -53,7 +56,7 @@ def write_csv(path: Path, columns: Mapping[str, Sequence]) -> None:
     w.writerow(names)
     for row in zip(*data, strict=True):
         w.writerow([f"{v:.10g}" if isinstance(v, (float, np.floating)) else v for v in row])
-    write_text_atomic(path, buf.getvalue())
+    write_text(path, buf.getvalue())
 
 
 def write_vtu(path: Path, mesh: Mesh, point_data: Mapping[str, np.ndarray]) -> None:
@@ -66,7 +69,4 @@ def write_vtu(path: Path, mesh: Mesh, point_data: Mapping[str, np.ndarray]) -> N
         [(mesh.cell_type, mesh.cells)],
         point_data={k: np.ascontiguousarray(v, dtype=float) for k, v in point_data.items()},
     )
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.vtu")
-    meshio.write(tmp, m, file_format="vtu")
-    tmp.replace(path)
+    meshio.write(Path(path), m, file_format="vtu")

@@ -7,6 +7,8 @@ probes.csv, calibration.csv, harmonic.vtu and PNG figures.
 
 from __future__ import annotations
 
+import contextlib
+import shutil
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -16,13 +18,15 @@ import numpy as np
 from fem import __version__
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
-from fem.io.renders import ModeRenderings, copy_modes_vtu, mode_fields
+from fem.io.renders import ModeRenderings, mode_fields
 from fem.io.report import markdown_report
-from fem.io.staging import write_text_atomic
+from fem.io.staging import write_text
 from fem.pipeline import Analysis
 from fem.sensor import G_ACCEL
 
 DEG = 180.0 / np.pi
+#: where the renderer puts the thumbnails for report.html (removed once it is written)
+THUMBNAILS = ".jerkfem-thumbnails"
 PAPER = {
     "f1_hz_fea": 138.95,
     "f1_hz_eq26": 140.23,
@@ -133,13 +137,14 @@ def write_outputs(
     renderings: ModeRenderings | None = None,
     timings: Mapping[str, float] | None = None,
 ) -> dict:
-    """Write every result file into ``directory`` (an empty staging directory).
+    """Write every result file into ``directory`` (an empty staging directory: files are
+    written directly, the swap of the whole directory makes the run atomic).
 
-    ``renderings`` are the run's mode renderings, started early and usually submitted
-    already (see :mod:`fem.io.renders`); without them, a case that asks for renderings
-    gets them started here (and closed). They render while the tables and figures are
-    written. ``timings`` are stages before the analysis (``startup``, ``load case``,
-    ...), written into ``timings.json`` first, then the analysis' and the output stages.
+    ``renderings`` are the run's mode renderings, started early (see
+    :mod:`fem.io.renders`); without them, a case that asks for renderings gets them
+    started here (and closed). They render while the tables and figures are written.
+    ``timings`` are stages before the analysis (``load case``, ...), written into
+    ``timings.json`` first, then the analysis' and the output stages.
     """
     echo = echo or (lambda s: None)
     d = Path(directory)
@@ -147,12 +152,17 @@ def write_outputs(
     data = summary(an, case_sha256)
     modal = an.modal
     k = modal.frequencies_hz.size
-    own = None
-    if renderings is None:
-        renderings = own = ModeRenderings.start(an.case, echo)
-    try:
+    scratch = d / THUMBNAILS
+    with contextlib.ExitStack() as stack:
+        if renderings is None:
+            renderings = ModeRenderings.start(an.case, echo)
+            if renderings is not None:
+                stack.enter_context(renderings)
+        fields = mode_fields(an.model, modal)
         if renderings is not None:
-            renderings.submit(an.model, modal)  # unless analyse did already
+            scratch.mkdir()
+            stack.callback(shutil.rmtree, scratch, ignore_errors=True)
+            renderings.submit(an.model, modal, d, scratch, fields)
         cols = {"mode": np.arange(1, k + 1), "frequency_hz": modal.frequencies_hz}
         for i, ax in enumerate("xyz"):
             cols[f"participation_{ax}_sqrt_kg"] = modal.participation[:, i]
@@ -161,26 +171,23 @@ def write_outputs(
         for i, ax in enumerate("xyz"):
             cols[f"effective_mass_fraction_{ax}"] = modal.effective_mass_fraction[:, i]
         write_csv(d / "modes.csv", cols)
-        if an.case.output.vtu and not copy_modes_vtu(renderings, d / "modes.vtu"):
-            write_vtu(d / "modes.vtu", an.model.mesh, mode_fields(an.model, modal))
+        if an.case.output.vtu:
+            write_vtu(d / "modes.vtu", an.model.mesh, fields)
         stages.lap("write modes")
         if an.harmonic is not None:
             _write_harmonic(an, d, stages)
-        write_text_atomic(d / "report.md", markdown_report(an, data))
+        write_text(d / "report.md", markdown_report(an, data))
         stages.lap("write report.md")
         if renderings is not None:
-            renderings.collect(d)
+            renderings.collect()
             stages.lap("render wait")
         thumbnails = renderings.thumbnails if renderings is not None else {}
-        write_text_atomic(d / "report.html", html_report(an, data, d, thumbnails))
+        write_text(d / "report.html", html_report(an, data, d, thumbnails))
         stages.lap("write report.html")
-    finally:
-        if own is not None:
-            own.close()
     times = {**(timings or {}), **an.timings, **stages.times}
     record = {"stages_s": times}
-    if renderings is not None and renderings.renderer.times:
-        record["renderer_s"] = renderings.renderer.times  # the child's own, overlapping
+    if renderings is not None and renderings.pool.times:
+        record["renderer_s"] = renderings.pool.times  # the worker's own, overlapping
     write_json(d / "timings.json", record)  # kept out of the summary:
     write_json(d / "summary.json", data)  # two runs of one case give identical summaries
     echo(f"  wrote {len(list(d.iterdir()))} files")

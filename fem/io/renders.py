@@ -1,26 +1,25 @@
 """The mode renderings of a run (``mode_1.png`` ...): which ones a case asks for, and the
-renderer child process that makes them (:class:`fem.render.Renderer`).
+renderer worker that makes them (:class:`fem.io.render_pool.RenderPool`).
 
-``jerkfem run`` starts the renderer as soon as the case is read, so that the child's
-``import pyvista`` and OpenGL set-up (a second or two) overlap the meshing and solving in
-the parent, and hands it the jobs the moment the mode shapes exist (``analyse``'s
-``on_modal``), so that it renders while the parent still solves the static and harmonic
-problems and writes the tables and figures. The child reads a ``modes.vtu`` written into
-its private directory and renders there; :meth:`ModeRenderings.collect` copies the PNGs
-into the results directory. A case without renderings starts no child.
+``jerkfem run`` starts the worker as soon as the case is read, so that its ``import
+pyvista`` and OpenGL set-up (a second or two) overlap the meshing and solving in the
+parent. Once ``analyse`` has returned, :func:`fem.io.outputs.write_outputs` submits the
+jobs with the mesh and the mode arrays (pickled; no scratch file), writes the other files
+while the worker renders straight into the results (staging) directory, then collects.
+A case without renderings starts no worker.
 """
 
 from __future__ import annotations
 
-import shutil
 import time
 from collections.abc import Callable
+from concurrent.futures import Future
 from pathlib import Path
 
 import numpy as np
 
 from fem.io.html_report import THUMBNAIL_WIDTH
-from fem.render import Renderer
+from fem.io.render_pool import RenderPool
 
 Echo = Callable[[str], None]
 
@@ -46,113 +45,84 @@ def mode_fields(model, modal) -> dict[str, np.ndarray]:
 
 
 class ModeRenderings:
-    """A run's mode renderings: the renderer child, its jobs and the PNGs it made.
+    """A run's mode renderings: the worker, its jobs and the PNGs it made.
 
-    ``start`` it early; ``submit`` once the modes exist (writes ``modes.vtu`` into the
-    child's private directory, the file the results directory gets too: see
-    ``modes_vtu``); ``collect`` the PNGs into the results directory; ``close`` (or leave
-    the ``with`` block) in any case.
+    ``start`` it early; ``submit`` once the modes exist (the PNGs go into the results
+    directory, their thumbnails for report.html into a scratch directory there);
+    ``collect`` waits for them; ``close`` (or leave the ``with`` block) in any case.
     """
 
-    def __init__(self, case, echo: Echo | None = None):
+    def __init__(self, case, echo: Echo | None = None, cleanup: Path | None = None):
         self.case = case
         self.echo = echo or (lambda s: None)
-        self.renderer = Renderer(warn=lambda msg: self.echo(f"  warning: {msg}"))
-        self.modes_vtu: Path | None = None
+        self.pool = RenderPool(warn=lambda msg: self.echo(f"  warning: {msg}"), cleanup=cleanup)
         self._pngs: list[Path] = []
-        self._submitted = False
-        #: PNG name -> its thumbnail for report.html, made by the renderer (see collect)
+        self._future: Future | None = None
+        #: PNG name -> its thumbnail for report.html, made by the worker (see collect)
         self.thumbnails: dict[str, Path] = {}
 
     @classmethod
-    def start(cls, case, echo: Echo | None = None) -> ModeRenderings | None:
-        """Started renderings when the case asks for them, else ``None``."""
+    def start(
+        cls, case, echo: Echo | None = None, cleanup: Path | None = None
+    ) -> ModeRenderings | None:
+        """Started renderings when the case asks for them, else ``None``. ``cleanup``:
+        the staging directory the worker removes should the parent be killed."""
         if mode_count(case) == 0:
             return None
-        renderings = cls(case, echo)
-        renderings.renderer.start()
-        return renderings
+        return cls(case, echo, cleanup)
 
     def __enter__(self) -> ModeRenderings:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, *exc) -> None:
+        self.pool.close(abort=exc_type is not None)
 
-    def submit(self, model, modal) -> None:
-        """Write ``modes.vtu`` (all modes) privately and send the child its jobs (once;
-        a failure here is a warning line and no renderings, never an error)."""
-        from fem.io.files import write_vtu
-
-        if self._submitted:
-            return
-        self._submitted = True
-        vtu = self.renderer.scratch / "modes.vtu"
-        try:
-            write_vtu(vtu, model.mesh, mode_fields(model, modal))
-        except Exception as exc:  # NaN shapes, say: modes.vtu itself will say so
-            self.echo(f"  warning: cannot render the mode shapes ({exc}).")
-            self.renderer.submit([])
-            return
-        self.modes_vtu = vtu
-        scratch = self.renderer.scratch
+    def submit(
+        self, model, modal, directory: Path, scratch: Path, fields: dict[str, np.ndarray]
+    ) -> None:
+        """Send the worker its jobs: the first modes of ``fields`` (:func:`mode_fields`),
+        into ``directory``, thumbnails into ``scratch``; returns at once."""
         n = mode_count(self.case, modal.frequencies_hz.size)
-        self._pngs = [scratch / f"mode_{i + 1}.png" for i in range(n)]
-        self.renderer.submit(
-            [
-                {
-                    "kind": "mode",
-                    "vtu": self.modes_vtu,
-                    "mode": i + 1,
-                    "png": png,
-                    "frequency_hz": float(modal.frequencies_hz[i]),
-                    "thumbnail": {"png": str(_thumb(png)), "width": THUMBNAIL_WIDTH},
-                }
-                for i, png in enumerate(self._pngs)
-            ]
-        )
+        mesh = model.mesh
+        shared = {
+            "points": mesh.points, "cell_type": mesh.cell_type, "cells": mesh.cells,
+            "point_data": {f"mode_{i + 1}": fields[f"mode_{i + 1}"] for i in range(n)},
+        }  # fmt: skip
+        self._pngs = [Path(directory) / f"mode_{i + 1}.png" for i in range(n)]
+        jobs = [
+            {
+                "kind": "mode",
+                "mesh": shared,
+                "mode": i + 1,
+                "png": str(png),
+                "frequency_hz": float(modal.frequencies_hz[i]),
+                "thumbnail": {"png": str(Path(scratch) / png.name), "width": THUMBNAIL_WIDTH},
+            }
+            for i, png in enumerate(self._pngs)
+        ]
+        self._future = self.pool.render(jobs)
 
-    def collect(self, d: Path) -> list[Path]:
-        """Wait for the renderings and copy them into ``d``; the PNGs there (a renderer
-        that crashed has said so in one warning line and made none). Their thumbnails
-        for report.html stay in the private directory (``thumbnails``) until ``close``."""
+    def collect(self) -> list[Path]:
+        """Wait for the renderings; the PNGs made (a worker that crashed has said so in
+        one warning line and made none). Then the worker ends."""
+        if self._future is None:
+            return []
         t0 = time.perf_counter()
-        results = self.renderer.results()
+        results = self.pool.results(self._future)
         made = {Path(r["png"]): r for r in results or () if r.get("ok")}
         done = []
         for png in self._pngs:
             if png in made:
-                _copy(png, Path(d) / png.name)
-                done.append(Path(d) / png.name)
+                done.append(png)
                 if made[png].get("thumbnail"):
                     self.thumbnails[png.name] = Path(made[png]["thumbnail"])
-        if self._pngs:
-            child = self.renderer.times
-            took = f"{child['render_s']:.2f} s in the renderer, " if "render_s" in child else ""
-            self.echo(
-                f"  render {len(done)} of {len(self._pngs)} mode shapes: {took}waited "
-                f"{time.perf_counter() - t0:.2f} s"
-            )
+            else:
+                png.unlink(missing_ok=True)  # half a picture of a crashed worker
+        self.pool.close()
+        times = self.pool.times
+        took = f"{times['render_s']:.2f} s in the renderer, " if "render_s" in times else ""
+        self.echo(
+            f"  render {len(done)} of {len(self._pngs)} mode shapes: {took}waited "
+            f"{time.perf_counter() - t0:.2f} s"
+        )
         return done
-
-    def close(self) -> None:
-        self.renderer.close()
-
-
-def _thumb(png: Path) -> Path:
-    return png.with_name(f"{png.stem}.thumb.png")
-
-
-def _copy(src: Path, dst: Path) -> None:
-    """Copy via a temporary name and a rename (never half a file under ``dst``)."""
-    tmp = dst.with_name(f".{dst.name}.tmp")
-    shutil.copyfile(src, tmp)
-    tmp.replace(dst)
-
-
-def copy_modes_vtu(renderings: ModeRenderings | None, dst: Path) -> bool:
-    """Give ``dst`` the ``modes.vtu`` the renderings wrote, if any; False otherwise."""
-    if renderings is None or renderings.modes_vtu is None or not renderings.modes_vtu.is_file():
-        return False
-    _copy(renderings.modes_vtu, dst)
-    return True

@@ -1,0 +1,164 @@
+"""The renderer worker: one ``spawn`` process of a :class:`ProcessPoolExecutor`.
+
+:class:`RenderPool` starts the worker at once; its initializer imports pyvista, opens the
+off-screen OpenGL context and draws a small warm-up picture (compiling the shaders) while
+the parent goes on meshing and solving. :meth:`RenderPool.render` sends render jobs (see
+:func:`fem.render.render_jobs`; the mesh and mode arrays travel pickled) and returns a
+future. A worker that crashes (VTK segfaults without an OpenGL library) breaks the pool:
+that arrives as ``BrokenProcessPool`` and becomes one warning line and no PNGs, never an
+error. The worker ignores Ctrl-C (the parent handles it and ends the worker) and ends by
+itself when the parent dies (``multiprocessing.parent_process().sentinel``), removing the
+parent's unfinished staging directory on its way out.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import multiprocessing.connection
+import os
+import shutil
+import signal
+import threading
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import Any
+
+FIX = (
+    "on a machine without a display install Mesa's EGL (apt-get install -y libegl1 "
+    "libegl-mesa0 libgl1-mesa-dri), see docs/meshes-and-rendering.md"
+)
+
+Warn = Callable[[str], None]
+
+# --------------------------------------------------------------------------- in the worker
+
+_canvas = None
+_startup_s = 0.0
+
+
+def _initialize(cleanup: str | None) -> None:
+    """The worker's start: follow the parent, then warm up VTK (a failure here leaves
+    the canvas unset; each job then reports the error it meets)."""
+    global _canvas, _startup_s
+    t0 = time.perf_counter()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _follow_parent(cleanup)
+    from fem.render import _Canvas, _warm_up, headless_environment
+
+    os.environ.update(headless_environment())
+    try:
+        _canvas = _Canvas()
+        _warm_up(_canvas)
+    except Exception:
+        _canvas = None
+    _startup_s = time.perf_counter() - t0
+
+
+def _follow_parent(cleanup: str | None) -> None:
+    """End this worker when the parent process dies (SIGKILL included): a thread waits
+    on the parent's sentinel, removes ``cleanup`` (the parent's staging directory) and
+    exits."""
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        multiprocessing.connection.wait([parent.sentinel])
+        if cleanup:
+            shutil.rmtree(cleanup, ignore_errors=True)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="jerkfem-parent-watch", daemon=True).start()
+
+
+def render_in_worker(jobs: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Render ``jobs`` on the worker's canvas; the per-job results and the times."""
+    from fem.render import render_jobs
+
+    t0 = time.perf_counter()
+    results = render_jobs(jobs, _canvas)
+    times = os.times()
+    return {
+        "results": results,
+        "times": {
+            "startup_s": _startup_s,
+            "render_s": time.perf_counter() - t0,
+            "cpu_s": times.user + times.system,
+        },
+    }
+
+
+def _ready() -> float:
+    """A no-op job: the worker starts now (the pool starts workers on the first job)."""
+    return _startup_s
+
+
+# --------------------------------------------------------------------------- in the parent
+
+
+class RenderPool:
+    """One renderer worker, started at once; close it (or leave the ``with`` block) in
+    any case. ``cleanup``: a directory the worker removes if the parent dies first."""
+
+    def __init__(self, warn: Warn | None = None, cleanup: Path | None = None):
+        self.warn = warn or (lambda s: None)
+        self.times: dict[str, float] = {}
+        self._failed = False
+        context = multiprocessing.get_context("spawn")
+        self._executor = ProcessPoolExecutor(
+            max_workers=1, mp_context=context, initializer=_initialize,
+            initargs=(None if cleanup is None else str(cleanup),),
+        )  # fmt: skip
+        self._executor.submit(_ready)
+
+    def __enter__(self) -> RenderPool:
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        self.close(abort=exc_type is not None)
+
+    def render(self, jobs: Sequence[dict[str, Any]]) -> Future:
+        """Send the jobs; returns at once (:meth:`results` waits)."""
+        return self._executor.submit(render_in_worker, list(jobs))
+
+    def results(self, future: Future, timeout: float = 300.0) -> list[dict[str, Any]] | None:
+        """The per-job results of :meth:`render`, or ``None`` (with one warning line)
+        when the worker crashed or timed out."""
+        try:
+            reply = future.result(timeout=timeout)
+        except BrokenProcessPool:
+            return self._fail(f"the renderer crashed; no PNG renderings were made: {FIX}.")
+        except TimeoutError:
+            self.close(abort=True)
+            return self._fail(f"rendering timed out after {timeout:g} s; no PNG renderings.")
+        self.times = dict(reply["times"])
+        for r in reply["results"]:
+            if not r.get("ok"):
+                self.warn(f"could not render {Path(r['png']).name}: {r.get('error')}.")
+        return reply["results"]
+
+    def close(self, abort: bool = False) -> None:
+        """End the worker: at once when ``abort`` (an error, Ctrl-C), else once idle."""
+        if abort:
+            # the executor has no public way to stop a busy worker (Python 3.14 adds
+            # terminate_workers); its process table is the standard library's own
+            for proc in list(getattr(self._executor, "_processes", {}).values()):
+                proc.terminate()
+        self._executor.shutdown(wait=True, cancel_futures=True)
+
+    def _fail(self, message: str) -> None:
+        if not self._failed:
+            self._failed = True
+            self.warn(message)
+        return None
+
+
+def render_once(jobs: Sequence[dict[str, Any]], warn: Warn | None = None) -> list | None:
+    """Render ``jobs`` in a worker process (``jerkfem render``); as :meth:`RenderPool.results`."""
+    if not jobs:
+        return []
+    with RenderPool(warn) as pool:
+        return pool.results(pool.render(jobs))
