@@ -25,7 +25,16 @@ def _exit_during_startup(signum, frame):  # pragma: no cover - timing dependent
     os._exit(EXIT_INTERRUPTED if interrupted else EXIT_TERMINATED)
 
 
-if __name__ == "__main__" or os.path.basename(sys.argv[0] if sys.argv else "") == "jerkfem":
+def _is_the_program() -> bool:
+    """True in the ``jerkfem`` process itself (not an importer such as pytest, nor a
+    worker that ``multiprocessing``'s spawn start method made, which imports the
+    program's main module too)."""
+    if any("multiprocessing" in arg for arg in getattr(sys, "orig_argv", ())):
+        return False
+    return __name__ == "__main__" or os.path.basename(sys.argv[0] if sys.argv else "") == "jerkfem"
+
+
+if _is_the_program():
     signal.signal(signal.SIGINT, _exit_during_startup)
     signal.signal(signal.SIGTERM, _exit_during_startup)
 

@@ -20,6 +20,7 @@ import shutil
 import signal
 import threading
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -44,8 +45,10 @@ def _initialize(cleanup: str | None) -> None:
     the canvas unset; each job then reports the error it meets)."""
     global _canvas, _startup_s
     t0 = time.perf_counter()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _follow_parent(cleanup)
+    warnings.simplefilter("ignore")  # pyvista deprecations are not the user's business
     from fem.render import _Canvas, _warm_up, headless_environment
 
     os.environ.update(headless_environment())
