@@ -42,11 +42,8 @@ import argparse  # noqa: E402  (after the start-up signal handlers)
 import importlib  # noqa: E402
 
 from fem import __version__  # noqa: E402
-from fem.errors import JerkfemError, Terminated  # noqa: E402
-
-
-def echo(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
+from fem.commands.common import echo  # noqa: E402
+from fem.errors import Interrupted, JerkfemError, Terminated  # noqa: E402
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -64,18 +61,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: the signals received while a command ran (an extension module being imported may turn
+#: the KeyboardInterrupt into an ImportError: the signal still decides the outcome)
+_received: list[int] = []
+
+
 def _raise_terminated(signum, frame):
     """SIGTERM: unwind like Ctrl-C (staging directories and the renderer are cleaned up
     on the way out); a second signal during the clean-up is ignored."""
+    _received.append(signum)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     raise Terminated()
 
 
 def _raise_interrupt(signum, frame):
+    _received.append(signum)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    raise KeyboardInterrupt()
+    raise Interrupted()
 
 
 def _install_handlers() -> dict | None:
@@ -95,22 +99,29 @@ def _restore_handlers(previous: dict | None) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status."""
+    _received.clear()
     previous = _install_handlers()
     try:
         try:
             args = build_parser().parse_args(argv)
         except KeyboardInterrupt as exc:
-            return _interrupted(exc)
-        args.from_shell = argv is None  # the process is this command
-        return _dispatch(args)
+            code = _interrupted(exc)
+        except Exception:
+            if not _received:
+                raise
+            code = _interrupted(None)
+        else:
+            code = _dispatch(args)
     except KeyboardInterrupt as exc:  # between the steps above
-        return _interrupted(exc)
+        code = _interrupted(exc)
     finally:
         _restore_handlers(previous)
+    return code
 
 
-def _interrupted(exc: KeyboardInterrupt) -> int:
-    terminated = isinstance(exc, Terminated)
+def _interrupted(exc: KeyboardInterrupt | None) -> int:
+    """One line and the status of the signal that ended the command."""
+    terminated = isinstance(exc, Terminated) or (exc is None and signal.SIGTERM in _received)
     echo(TERMINATED if terminated else INTERRUPTED)
     return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
 
@@ -134,6 +145,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         )
         return 3
     except Exception as exc:  # a bug: one line, the traceback only with --debug
+        if _received:  # an interrupted import, say: the signal, not a bug
+            return _interrupted(None)
         if args.debug:
             raise
         echo(

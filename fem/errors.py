@@ -50,5 +50,11 @@ class OutputIOError(JerkfemError):
     exit_code = 74
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) while a command runs: exit 130. A subclass, not the bare
+    KeyboardInterrupt, so that CPython never turns the handled signal into death by
+    SIGINT at exit (it does when a bare one passed through an embedded ``PyRun``)."""
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM arrived (``timeout``, a service manager): handled like Ctrl-C, exit 143."""

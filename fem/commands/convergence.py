@@ -16,10 +16,7 @@ import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-import numpy as np
-
 from fem.commands.common import add_case_arguments, echo
-from fem.io.staging import write_text
 
 DEFAULT_ELEMENTS = ("hex8", "hex8i", "hex20", "beam")
 DEFAULT_SIZES_MM = (4.0, 2.0, 1.0, 0.5)
@@ -159,11 +156,11 @@ def closed_form(case) -> dict[str, list[tuple[str, float]]]:
 
 
 def _fmt(v: float, digits: int = 6) -> str:
-    return "nan" if not np.isfinite(v) else f"{v:.{digits}g}"
+    return "nan" if not math.isfinite(v) else f"{v:.{digits}g}"
 
 
 def _pct(v: float) -> str:
-    return "nan" if not np.isfinite(v) else f"{100 * v:+.3f} %"
+    return "nan" if not math.isfinite(v) else f"{100 * v:+.3f} %"
 
 
 def markdown(name: str, rows, summary: dict, refs: dict, notes: Sequence[str] = ()) -> str:
@@ -242,6 +239,7 @@ def relative_error(q: float, reference: float) -> float:
 def plot(name: str, rows, summary: dict, path: Path) -> None:
     """Relative error vs DOFs (log-log) for the three quantities, paper mesh marked."""
     import matplotlib
+    import numpy as np
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -287,6 +285,8 @@ def write_report(
     """Write csv, json, md and png into ``out`` (made if need be; the command gives a
     staging directory, see :mod:`fem.io.staging`); returns the Markdown text. ``shown``:
     the directory named in the closing line (default ``out``)."""
+    from fem.io.staging import write_text
+
     out.mkdir(parents=True, exist_ok=True)
     flat = [r.as_dict() for rs in rows.values() for r in rs]
     if flat:

@@ -13,6 +13,7 @@ parent's unfinished staging directory on its way out.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -21,7 +22,7 @@ import signal
 import threading
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -33,6 +34,31 @@ FIX = (
 )
 
 Warn = Callable[[str], None]
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """For the block (the worker's launch, milliseconds): SIGTERM is held back and
+    delivered after it, Ctrl-C is ignored, which the worker inherits (Python then never
+    turns Ctrl-C into a KeyboardInterrupt there: the parent handles it and ends the
+    worker). A launch cut short would leave the child reading half its start-up data."""
+    pending: list[int] = []
+    try:
+        previous = {
+            signal.SIGINT: signal.signal(signal.SIGINT, signal.SIG_IGN),
+            signal.SIGTERM: signal.signal(signal.SIGTERM, lambda n, frame: pending.append(n)),
+        }
+    except ValueError:  # not the main thread: signals go to the main thread anyway
+        yield
+        return
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        if pending:
+            signal.raise_signal(signal.SIGTERM)
+
 
 # --------------------------------------------------------------------------- in the worker
 
@@ -115,7 +141,10 @@ class RenderPool:
             max_workers=1, mp_context=context, initializer=_initialize,
             initargs=(None if cleanup is None else str(cleanup),),
         )  # fmt: skip
-        self._executor.submit(_ready)
+        # start the worker now; Ctrl-C or SIGTERM waits the few milliseconds the launch
+        # takes (cut short, it would leave the child reading half its start-up data)
+        with _signals_deferred():
+            self._executor.submit(_ready)
 
     def __enter__(self) -> RenderPool:
         return self
