@@ -106,7 +106,8 @@ def test_bad_input_gives_one_sentence_and_exit_2(tmp_path, capsys, what, old, ne
     case.write_text(SMALL.replace(old, new))
     out = tmp_path / "out"
     out.mkdir()
-    (out / "summary.json").write_text('{"previous": true}')
+    (out / "summary.json").write_text('{"previous": true}')  # earlier results of jerkfem's
+    (out / ".jerkfem-results.json").write_text('{"command": "run", "files": ["summary.json"]}')
     code = main(["run", str(case), "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 2, err
@@ -114,7 +115,8 @@ def test_bad_input_gives_one_sentence_and_exit_2(tmp_path, capsys, what, old, ne
     assert len(lines) == 1 and key in lines[0], err
     assert "Traceback" not in err
     assert (out / "summary.json").read_text() == '{"previous": true}'  # nothing lost
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".jerkfem-results.json", "summary.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "out"]
 
 
 def test_unreadable_case_file(tmp_path, capsys):
@@ -127,9 +129,22 @@ def test_unreadable_case_file(tmp_path, capsys):
 def test_rerun_replaces_results_completely(small_run, tmp_path):
     _, case, _ = small_run
     out = tmp_path / "res"
-    out.mkdir()
-    (out / "stale.txt").write_text("old")
+    assert main(["run", str(case), "--out", str(out)]) == 0
+    assert (out / "frf.csv").is_file()
     assert main(["run", str(case), "--out", str(out), "--set", "harmonic=null"]) == 0
     names = {p.name for p in out.iterdir()}
-    assert "stale.txt" not in names and "summary.json" in names and "frf.csv" not in names
+    assert "summary.json" in names and "frf.csv" not in names
+    manifest = json.loads((out / ".jerkfem-results.json").read_text())
+    assert names == {*manifest["files"], ".jerkfem-results.json"} and manifest["command"] == "run"
     assert not [p for p in Path(tmp_path).iterdir() if p.name.startswith(".jerkfem")]
+
+
+def test_a_directory_with_a_users_file_is_refused_untouched(small_run, tmp_path, capsys):
+    _, case, _ = small_run
+    out = tmp_path / "res"
+    out.mkdir()
+    (out / "stale.txt").write_text("mine")
+    assert main(["run", str(case), "--out", str(out), "--set", "harmonic=null"]) == 73
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --out") and "stale.txt" in err and "\n" not in err
+    assert [p.name for p in out.iterdir()] == ["stale.txt"]

@@ -1,23 +1,22 @@
 """Off-screen rendering and the HTML report: a small run renders its first modes into
-non-blank PNGs (in a child process, so a missing OpenGL cannot crash the tests),
-``jerkfem render`` re-renders from the saved files, a crashing renderer is a warning,
-and report.html is one self-contained file."""
+non-blank PNGs (in a worker process, so a missing OpenGL cannot crash the tests),
+``jerkfem render`` re-renders from the saved files and never replaces a file it did not
+write, a crashing worker is a warning, and report.html is one self-contained file."""
 
 from __future__ import annotations
 
+import faulthandler
 import re
-import signal
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from conftest import SMALL_CASE
 
-import fem.render
 from fem.cli import main
 from fem.io.html_report import SECTIONS
-from fem.render import headless_environment, render_safely
+from fem.io.render_pool import RenderPool, render_once
+from fem.render import headless_environment
 
 SMALL = (
     SMALL_CASE.replace("name: small", "name: small-render")
@@ -93,33 +92,52 @@ def test_render_command_without_results(tmp_path: Path, capsys) -> None:
     assert "no modes.vtu" in capsys.readouterr().err
 
 
-def test_a_crashing_renderer_is_a_warning_not_an_error(small_run, tmp_path, monkeypatch):
-    crash = [sys.executable, "-c", "import os, signal; os.kill(os.getpid(), signal.SIGSEGV)"]
-    monkeypatch.setattr(fem.render, "_child_command", lambda spec: crash)
+def test_render_command_never_replaces_a_file_it_did_not_write(small_run, tmp_path, capsys):
+    mine = tmp_path / "mine.png"
+    mine.write_bytes(b"not jerkfem's")
+    assert main(["render", str(small_run), "--out", str(mine)]) == 73
+    assert "did not write" in capsys.readouterr().err
+    assert mine.read_bytes() == b"not jerkfem's"
+    foreign = tmp_path / "foreign"  # a results directory copied by hand: no manifest
+    foreign.mkdir()
+    (foreign / "modes.vtu").write_bytes((small_run / "modes.vtu").read_bytes())
+    assert main(["render", str(foreign)]) == 73
+    assert "not a results directory jerkfem wrote" in capsys.readouterr().err
+    assert sorted(p.name for p in foreign.iterdir()) == ["modes.vtu"]
+    # into a results directory: its own PNG is replaced and a new one is listed
+    assert main(["render", str(small_run), "--mode", "1"]) == 0
+    assert main(["render", str(small_run), "--mode", "4"]) == 0
+    manifest = (small_run / ".jerkfem-results.json").read_text()
+    assert '"mode_4.png"' in manifest
+    assert not [p for p in small_run.parent.iterdir() if p.name.startswith(".jerkfem")]
+
+
+class Segfault:
+    """Unpickled in the worker, it crashes it (a real SIGSEGV, as VTK without OpenGL)."""
+
+    def __reduce__(self):
+        return (faulthandler._sigsegv, ())
+
+
+def test_a_crashing_worker_is_a_warning_not_an_error(small_run, tmp_path, monkeypatch, capsys):
     warnings: list[str] = []
-    job = {"kind": "mode", "vtu": small_run / "modes.vtu", "mode": 1, "png": tmp_path / "x.png"}
-    assert render_safely([job], warn=warnings.append) is None
-    assert len(warnings) == 1 and "SIGSEGV" in warnings[0] and "libegl1" in warnings[0]
+    job = {"kind": "mode", "vtu": small_run / "modes.vtu", "mode": 1, "png": tmp_path / "x.png",
+           "crash": Segfault()}  # fmt: skip
+    assert render_once([job], warn=warnings.append) is None
+    assert len(warnings) == 1 and "crashed" in warnings[0] and "libegl1" in warnings[0]
     assert not (tmp_path / "x.png").exists()
     # jerkfem run carries on without the PNGs, and says so once
+    render = RenderPool.render
+    monkeypatch.setattr(
+        RenderPool, "render", lambda pool, jobs: render(pool, [dict(j, crash=Segfault()) for j in jobs])
+    )
     out = tmp_path / "out"
     (tmp_path / "c.yaml").write_text(SMALL.replace("points: 41", "points: 11"))
+    capsys.readouterr()
     assert main(["run", str(tmp_path / "c.yaml"), "--out", str(out)]) == 0
+    assert capsys.readouterr().err.count("the renderer crashed") == 1
     assert (out / "report.html").is_file() and not list(out.glob("mode_*.png"))
-
-
-def test_without_egl_the_child_may_crash_but_the_parent_survives(small_run, tmp_path, monkeypatch):
-    """No EGL vendor library: VTK segfaults (unless OSMesa is installed); we get None."""
-    monkeypatch.setenv("__EGL_VENDOR_LIBRARY_FILENAMES", str(tmp_path / "none.json"))
-    monkeypatch.delenv("DISPLAY", raising=False)
-    warnings: list[str] = []
-    job = {"kind": "mode", "vtu": small_run / "modes.vtu", "mode": 1, "png": tmp_path / "y.png"}
-    result = render_safely([job], warn=warnings.append, timeout=120)
-    if result is None:
-        assert warnings and "renderer" in warnings[0]
-    else:  # an OSMesa fallback rendered it
-        assert result[0]["ok"]
-        assert_not_blank(tmp_path / "y.png")
+    assert not [p for p in out.rglob("*") if p.name.startswith(".jerkfem-thumb")]
 
 
 def test_headless_environment_asks_for_egl_only_without_a_display() -> None:
@@ -127,7 +145,6 @@ def test_headless_environment_asks_for_egl_only_without_a_display() -> None:
     assert "VTK_DEFAULT_OPENGL_WINDOW" not in headless_environment({"DISPLAY": ":0"})
     keep = {"VTK_DEFAULT_OPENGL_WINDOW": "vtkOSOpenGLRenderWindow"}
     assert headless_environment(keep)["VTK_DEFAULT_OPENGL_WINDOW"] == "vtkOSOpenGLRenderWindow"
-    assert signal.SIGSEGV  # the crash the wrapper exists for
 
 
 def test_render_off_writes_no_pngs_but_the_html_report(tmp_path: Path) -> None:
