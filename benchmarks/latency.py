@@ -44,7 +44,7 @@ CASE = REPO / "cases" / "l35.yaml"
 
 #: report rows: label -> the timings.json stages summed into it
 GROUPS: dict[str, tuple[str, ...]] = {
-    "interpreter + imports": ("startup", "load case", "imports", "import matplotlib"),
+    "load case, import matplotlib": ("startup", "load case", "imports", "import matplotlib"),
     "assembly": ("assemble model",),
     "factor K - sigma M": ("factor K - sigma M",),
     "eigsh (modal solve)": ("modal solve",),
@@ -116,7 +116,7 @@ def grouped(run: Run) -> dict[str, float]:
     known = {s for names in GROUPS.values() for s in names}
     extra = {s: t for s, t in run.stages_s.items() if s not in known}
     rows.update(extra)
-    rows["other (exit, directory swap, ...)"] = run.wall_s - sum(run.stages_s.values())
+    rows["other (interpreter, imports, exit, swap)"] = run.wall_s - sum(run.stages_s.values())
     return rows
 
 
@@ -158,6 +158,33 @@ def print_breakdown(runs: Sequence[Run]) -> None:
                 print(f"  {label:<34}  {median(values):>6.2f}")
 
 
+#: the optimisations retired in the redesign, each with the rows of the breakdown it
+#: shortened (compare a checkout that has it, ``--before DIR``, with this one)
+OPTIMISATIONS: dict[str, tuple[str, ...]] = {
+    "hand-drawn log minor ticks + one-pass tight bbox (fem/plot.py)": ("figures (PNG)",),
+    "os._exit fast exit, /proc/self/stat start-up timing (fem/cli.py, run.py)": (
+        "other (interpreter, imports, exit, swap)",
+    ),
+    "renderer: job files polled every 10 ms, scratch modes.vtu (fem/render.py)": (
+        "wait for renderings",
+        "tables, VTU, report.md",
+    ),
+}
+
+
+def print_optimisations(before: Sequence[Run], after: Sequence[Run]) -> None:
+    """One row per retired optimisation: the median seconds of the stages it shortened
+    with it (``before``) and without it (this checkout), and the whole run."""
+    print(f"\n{'optimisation (median s)':<76}  {'with':>6}  {'without':>7}  {'cost':>6}")
+    rows_b, rows_a = [grouped(r) for r in before], [grouped(r) for r in after]
+    for label, stages in OPTIMISATIONS.items():
+        b = median([sum(row.get(s, 0.0) for s in stages) for row in rows_b])
+        a = median([sum(row.get(s, 0.0) for s in stages) for row in rows_a])
+        print(f"{label:<76}  {b:>6.2f}  {a:>7.2f}  {a - b:>+6.2f}")
+    b, a = median([r.wall_s for r in before]), median([r.wall_s for r in after])
+    print(f"{'whole run (wall)':<76}  {b:>6.2f}  {a:>7.2f}  {a - b:>+6.2f}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("case", nargs="?", type=Path, default=CASE)
@@ -169,9 +196,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="run another checkout's jerkfem (python -m fem.cli with DIR first on "
         "PYTHONPATH), e.g. a git worktree of an older commit for a before/after table",
     )  # fmt: skip
+    p.add_argument(
+        "--before", type=Path, default=None, metavar="DIR",
+        help="a checkout with the retired optimisations (e.g. a worktree of main before the "
+        "redesign): runs it and this checkout alternately and prints one row per "
+        "optimisation (its stages with it and without it)",
+    )  # fmt: skip
     args = p.parse_args(argv)
     case = args.case.resolve()
     repo = None if args.repo is None else args.repo.resolve()
+    if args.before is not None:
+        before_repo = args.before.resolve()
+        print(f"case {case}; {os.cpu_count()} CPUs; load average before: {load_average()}")
+        run_once(case, args.overrides, before_repo)
+        run_once(case, args.overrides, REPO)
+        before, after = [], []
+        for _ in range(args.runs):  # alternately: the machine's load hits both alike
+            before.append(run_once(case, args.overrides, before_repo))
+            after.append(run_once(case, args.overrides, REPO))
+        print(f"load average after: {load_average()}")
+        print(f"\nwith the optimisations ({before_repo}):")
+        print_table(before)
+        print(f"\nwithout them ({REPO}):")
+        print_table(after)
+        print_optimisations(before, after)
+        return 0
     print(f"case {case.relative_to(REPO) if case.is_relative_to(REPO) else case}; "
           f"{os.cpu_count()} CPUs; load average before: {load_average()}")  # fmt: skip
     run_once(case, args.overrides, repo)  # warm-up: numba cache, file cache

@@ -446,5 +446,3 @@ def _warm_up(canvas: _Canvas) -> None:
         grid, u, np.abs(u[:, 2]), "warm-up", "warm-up", None, None, None, lambda s, d: "",
         canvas,
     )  # fmt: skip
-
-

@@ -252,7 +252,9 @@ def _interrupt(box: Sandbox, out: Path, sig: int, moment, group: bool, extra=BEA
     """Start a run, send ``sig`` at ``moment`` (seconds, or a predicate name), wait."""
     p = box.start(out, *extra, start_new_session=group)
     if moment == "staging":
-        _wait_for(lambda: any(n.name.startswith(".jerkfem-staging") for n in box.parent.iterdir()), p)
+        _wait_for(
+            lambda: any(n.name.startswith(".jerkfem-staging") for n in box.parent.iterdir()), p
+        )
     elif moment == "worker":
         _wait_for(lambda: len(box.processes()) >= 2, p)
     elif moment == "writing":
@@ -274,7 +276,8 @@ def _interrupt(box: Sandbox, out: Path, sig: int, moment, group: bool, extra=BEA
 
 
 _INSTALL_LINE = next(
-    i for i, line in enumerate((ROOT / "fem" / "cli.py").read_text().splitlines(), 1)
+    i
+    for i, line in enumerate((ROOT / "fem" / "cli.py").read_text().splitlines(), 1)
     if line.startswith("if _is_the_program():")
 )
 

@@ -129,7 +129,9 @@ def test_a_crashing_worker_is_a_warning_not_an_error(small_run, tmp_path, monkey
     # jerkfem run carries on without the PNGs, and says so once
     render = RenderPool.render
     monkeypatch.setattr(
-        RenderPool, "render", lambda pool, jobs: render(pool, [dict(j, crash=Segfault()) for j in jobs])
+        RenderPool,
+        "render",
+        lambda pool, jobs: render(pool, [dict(j, crash=Segfault()) for j in jobs]),
     )
     out = tmp_path / "out"
     (tmp_path / "c.yaml").write_text(SMALL.replace("points: 41", "points: 11"))

@@ -59,9 +59,7 @@ def run(args) -> int:
         from fem.io.outputs import write_outputs
         from fem.pipeline import analyse
 
-        analysis = analyse(
-            case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}")
-        )
+        analysis = analyse(case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"))
         with writing(out):  # disk full, permissions: one sentence, exit 74 or 73
             data = write_outputs(
                 analysis, stage, sha, echo=echo, renderings=renderings, timings=stages

@@ -364,7 +364,9 @@ def _commit(stage: Path, target: Path, shown: Path, option: str) -> None:
         return
     retired = None
     if target.exists():  # no renameat2 here: retire the old results, then rename
-        retired = Path(tempfile.mkdtemp(prefix=f"{RETIRED_PREFIX}{target.name}-", dir=target.parent))
+        retired = Path(
+            tempfile.mkdtemp(prefix=f"{RETIRED_PREFIX}{target.name}-", dir=target.parent)
+        )
         os.rmdir(retired)
         os.replace(target, retired)
     try:
