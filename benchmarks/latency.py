@@ -158,31 +158,77 @@ def print_breakdown(runs: Sequence[Run]) -> None:
                 print(f"  {label:<34}  {median(values):>6.2f}")
 
 
-#: the optimisations retired in the redesign, each with the rows of the breakdown it
-#: shortened (compare a checkout that has it, ``--before DIR``, with this one)
-OPTIMISATIONS: dict[str, tuple[str, ...]] = {
-    "hand-drawn log minor ticks + one-pass tight bbox (fem/plot.py)": ("figures (PNG)",),
-    "os._exit fast exit, /proc/self/stat start-up timing (fem/cli.py, run.py)": (
-        "other (interpreter, imports, exit, swap)",
+#: the optimisations, each switched off alone (in a fresh process, as a run meets them):
+#: name -> (what is timed, Python code run before the timed part that switches it off)
+_FIGURES = """
+import sys, time
+from fem.case import load_case
+from fem.pipeline import analyse
+case = load_case(sys.argv[1], sys.argv[2:])
+an = analyse(case)
+from fem import plot
+OFF
+h, d = an.harmonic, sys.argv[0]
+t0 = time.perf_counter()
+plot.bode(f"{d}/bode.png", h, an.modal.frequencies_hz, case.sensor.band_hz)
+plot.levels(f"{d}/levels.png", h)
+plot.calibration(f"{d}/calibration.png", h.calibration)
+print(time.perf_counter() - t0)
+"""
+_EXIT = """
+import os, sys, time
+from fem.cli import main
+code = main(["run", sys.argv[1], "--out", sys.argv[0] + "/r", *sum((["--set", kv]
+            for kv in sys.argv[2:]), [])])
+sys.stdout.write(f"{time.time()}\\n"); sys.stdout.flush()
+OFF
+"""
+#: name -> (snippet, code that keeps the optimisation on, code that switches it off)
+OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
+    "log-axis minor ticks as one collection per axis (fem/plot.py)": (
+        _FIGURES,
+        "",
+        "plot._finish_log_axes = lambda fig: None\n"
+        "plot._grid = lambda ax: ax.grid(True, which='both', alpha=plot.GRID_ALPHA)",
     ),
-    "renderer: job files polled every 10 ms, scratch modes.vtu (fem/render.py)": (
-        "wait for renderings",
-        "tables, VTU, report.md",
+    "one-pass tight bounding box, cropped pixels (fem/plot.py)": (
+        _FIGURES,
+        "",
+        "def _save(fig, path):\n    plot._finish_log_axes(fig)\n"
+        "    fig.savefig(path, bbox_inches='tight')\nplot._save = _save",
     ),
-}
+    "os._exit after the run, no interpreter teardown (retired from fem/cli.py)": (
+        _EXIT, "os._exit(0)", "",
+    ),
+}  # fmt: skip
 
 
-def print_optimisations(before: Sequence[Run], after: Sequence[Run]) -> None:
-    """One row per retired optimisation: the median seconds of the stages it shortened
-    with it (``before``) and without it (this checkout), and the whole run."""
-    print(f"\n{'optimisation (median s)':<76}  {'with':>6}  {'without':>7}  {'cost':>6}")
-    rows_b, rows_a = [grouped(r) for r in before], [grouped(r) for r in after]
-    for label, stages in OPTIMISATIONS.items():
-        b = median([sum(row.get(s, 0.0) for s in stages) for row in rows_b])
-        a = median([sum(row.get(s, 0.0) for s in stages) for row in rows_a])
-        print(f"{label:<76}  {b:>6.2f}  {a:>7.2f}  {a - b:>+6.2f}")
-    b, a = median([r.wall_s for r in before]), median([r.wall_s for r in after])
-    print(f"{'whole run (wall)':<76}  {b:>6.2f}  {a:>7.2f}  {a - b:>+6.2f}")
+def _timed_snippet(code: str, case: Path, overrides: Sequence[str]) -> float:
+    """Seconds the snippet reports (figures) or from its stamp to its exit (exit)."""
+    tmp = Path(tempfile.mkdtemp(prefix="jerkfem-latency-"))
+    try:
+        env = dict(os.environ, PYTHONPATH=str(REPO))
+        proc = subprocess.run(
+            [sys.executable, "-c", code, str(tmp), str(case), *overrides], cwd=REPO, env=env,
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, check=True,
+        )  # fmt: skip
+        value = float(proc.stdout.split()[-1])
+        return value if value < 1e6 else time.time() - value
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def print_optimisations(case: Path, overrides: Sequence[str], runs: int) -> None:
+    """One row per optimisation: the time it concerns with it and with it switched off
+    (alone), medians of ``runs`` fresh processes each, alternating."""
+    print(f"\n{'optimisation (median s)':<74}  {'on':>6}  {'off':>6}  {'worth':>6}")
+    for label, (snippet, on_code, off_code) in OPTIMISATIONS.items():
+        on, off = [], []
+        for _ in range(runs):
+            on.append(_timed_snippet(snippet.replace("OFF", on_code), case, overrides))
+            off.append(_timed_snippet(snippet.replace("OFF", off_code), case, overrides))
+        a, b = median(on), median(off)
+        print(f"{label:<74}  {a:>6.2f}  {b:>6.2f}  {b - a:>+6.2f}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -198,13 +244,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     )  # fmt: skip
     p.add_argument(
         "--before", type=Path, default=None, metavar="DIR",
-        help="a checkout with the retired optimisations (e.g. a worktree of main before the "
-        "redesign): runs it and this checkout alternately and prints one row per "
-        "optimisation (its stages with it and without it)",
+        help="another checkout (e.g. main before the redesign): runs it and this checkout "
+        "alternately and prints both tables and breakdowns",
+    )  # fmt: skip
+    p.add_argument(
+        "--optimisations", action="store_true",
+        help="one row per optimisation, each switched off alone in fresh processes",
     )  # fmt: skip
     args = p.parse_args(argv)
     case = args.case.resolve()
     repo = None if args.repo is None else args.repo.resolve()
+    if args.optimisations:
+        print(f"case {case}; load average before: {load_average()}")
+        print_optimisations(case, args.overrides, args.runs)
+        print(f"load average after: {load_average()}")
+        return 0
     if args.before is not None:
         before_repo = args.before.resolve()
         print(f"case {case}; {os.cpu_count()} CPUs; load average before: {load_average()}")
@@ -215,11 +269,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             before.append(run_once(case, args.overrides, before_repo))
             after.append(run_once(case, args.overrides, REPO))
         print(f"load average after: {load_average()}")
-        print(f"\nwith the optimisations ({before_repo}):")
-        print_table(before)
-        print(f"\nwithout them ({REPO}):")
-        print_table(after)
-        print_optimisations(before, after)
+        for label, runs in ((f"before ({before_repo})", before), ("this checkout", after)):
+            print(f"\n{label}:")
+            print_table(runs)
+            print_breakdown(runs)
         return 0
     print(f"case {case.relative_to(REPO) if case.is_relative_to(REPO) else case}; "
           f"{os.cpu_count()} CPUs; load average before: {load_average()}")  # fmt: skip
