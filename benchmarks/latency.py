@@ -164,11 +164,11 @@ _FIGURES = """
 import sys, time
 from fem.case import load_case
 from fem.pipeline import analyse
-case = load_case(sys.argv[1], sys.argv[2:])
+case = load_case(sys.argv[2], sys.argv[3:])
 an = analyse(case)
 from fem import plot
 OFF
-h, d = an.harmonic, sys.argv[0]
+h, d = an.harmonic, sys.argv[1]
 t0 = time.perf_counter()
 plot.bode(f"{d}/bode.png", h, an.modal.frequencies_hz, case.sensor.band_hz)
 plot.levels(f"{d}/levels.png", h)
@@ -178,8 +178,8 @@ print(time.perf_counter() - t0)
 _EXIT = """
 import os, sys, time
 from fem.cli import main
-code = main(["run", sys.argv[1], "--out", sys.argv[0] + "/r", *sum((["--set", kv]
-            for kv in sys.argv[2:]), [])])
+code = main(["run", sys.argv[2], "--out", sys.argv[1] + "/r", *sum((["--set", kv]
+            for kv in sys.argv[3:]), [])])
 sys.stdout.write(f"{time.time()}\\n"); sys.stdout.flush()
 OFF
 """
@@ -191,13 +191,7 @@ OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
         "plot._finish_log_axes = lambda fig: None\n"
         "plot._grid = lambda ax: ax.grid(True, which='both', alpha=plot.GRID_ALPHA)",
     ),
-    "one-pass tight bounding box, cropped pixels (fem/plot.py)": (
-        _FIGURES,
-        "",
-        "def _save(fig, path):\n    plot._finish_log_axes(fig)\n"
-        "    fig.savefig(path, bbox_inches='tight')\nplot._save = _save",
-    ),
-    "os._exit after the run, no interpreter teardown (retired from fem/cli.py)": (
+    "os._exit after the run, no interpreter teardown (fem/cli.py)": (
         _EXIT, "os._exit(0)", "",
     ),
 }  # fmt: skip

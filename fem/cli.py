@@ -98,7 +98,12 @@ def _restore_handlers(previous: dict | None) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status."""
+    """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status.
+
+    Called without ``argv`` (the ``jerkfem`` program), a command that asks for it with
+    ``fast_exit=True`` (``run``) ends the process right here once it is done (see
+    :func:`_exit_now`; not under a profiler or tracer, see :func:`_observed`).
+    """
     _received.clear()
     previous = _install_handlers()
     try:
@@ -112,11 +117,32 @@ def main(argv: list[str] | None = None) -> int:
             code = _interrupted(None)
         else:
             code = _dispatch(args)
+            if argv is None and getattr(args, "fast_exit", False) and not _observed():
+                _exit_now(code)
     except KeyboardInterrupt as exc:  # between the steps above
         code = _interrupted(exc)
     finally:
         _restore_handlers(previous)
     return code
+
+
+def _observed() -> bool:
+    """True under a profiler or tracer (cProfile, coverage, a debugger), whose results
+    are written at the interpreter's exit."""
+    return bool(sys.getprofile() or sys.gettrace())
+
+
+def _exit_now(code: int) -> None:
+    """End the program with ``code`` without the interpreter's teardown (measured by
+    ``benchmarks/latency.py --optimisations``: 0.7 s once matplotlib is loaded). Every
+    file is closed and the renderer worker has ended by now; only the standard streams
+    need flushing."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can reach it anyway
+            pass
+    os._exit(code)
 
 
 def _interrupted(exc: KeyboardInterrupt | None) -> int:

@@ -26,7 +26,7 @@ def register(sub) -> None:
         action="store_true",
         help="run even when the memory estimate says the factorization will not fit",
     )
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, fast_exit=True)
 
 
 def print_modes(analysis) -> None:
