@@ -135,7 +135,7 @@ def run(args) -> int:
     listed = check_png_destination(png, "--out" if args.out else "DIR")
     warnings: list[str] = []
     with writing(png, "--out" if args.out else "DIR"), staged_file(png) as tmp:
-        results = render_once([dict(job, png=tmp)], warn=warnings.append)
+        results = render_once([dict(job, png=tmp)], warn=warnings.append, cleanup=tmp.parent)
         if not results or not results[0].get("ok"):
             raise JerkfemError(
                 "cannot render: " + (warnings[0] if warnings else "the renderer failed.")

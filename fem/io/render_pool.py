@@ -188,9 +188,12 @@ class RenderPool:
         return None
 
 
-def render_once(jobs: Sequence[dict[str, Any]], warn: Warn | None = None) -> list | None:
-    """Render ``jobs`` in a worker process (``jerkfem render``); as :meth:`RenderPool.results`."""
+def render_once(
+    jobs: Sequence[dict[str, Any]], warn: Warn | None = None, cleanup: Path | None = None
+) -> list | None:
+    """Render ``jobs`` in a worker process (``jerkfem render``); as :meth:`RenderPool.results`.
+    ``cleanup``: as for :class:`RenderPool`."""
     if not jobs:
         return []
-    with RenderPool(warn) as pool:
+    with RenderPool(warn, cleanup) as pool:
         return pool.results(pool.render(jobs))
