@@ -215,7 +215,12 @@ def test_cli_study_end_to_end_on_a_running_scheduler(tmp_path, cluster, capsys):
     assert math.isclose(float(rows[0]["f1_hz_beam"]), 181.28, abs_tol=0.05)
     assert rows[0]["f1_hz_eq26"] and not rows[2]["f1_hz_eq26"] and rows[2]["error"]
     assert "jerkfem study: tiny" in capsys.readouterr().out
-    assert sorted(p.name for p in out.iterdir()) == ["f1.png", "study.csv", "study.md"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".jerkfem-results.json",
+        "f1.png",
+        "study.csv",
+        "study.md",
+    ]
 
 
 def test_cli_study_bad_file_is_one_sentence(tmp_path, capsys):
