@@ -53,9 +53,9 @@ def run(args) -> int:
     # the blocks (an error, Ctrl-C, SIGTERM) ends the worker and removes the staging
     with staged_directory(out, "run") as stage, contextlib.ExitStack() as stack:
         echo(f"jerkfem {__version__}: {case.name} ({case.mesh.element}) -> {out}/")
-        renderings = ModeRenderings.start(case, echo, cleanup=stage)
-        if renderings is not None:
-            stack.enter_context(renderings)
+        renderings = stack.enter_context(
+            ModeRenderings.start(case, echo, cleanup=stage) or contextlib.nullcontext()
+        )
         from fem.io.outputs import write_outputs
         from fem.pipeline import analyse
 

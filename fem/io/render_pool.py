@@ -143,8 +143,12 @@ class RenderPool:
         )  # fmt: skip
         # start the worker now; Ctrl-C or SIGTERM waits the few milliseconds the launch
         # takes (cut short, it would leave the child reading half its start-up data)
-        with _signals_deferred():
-            self._executor.submit(_ready)
+        try:
+            with _signals_deferred():
+                self._executor.submit(_ready)
+        except BaseException:  # the deferred Ctrl-C or SIGTERM: nobody else can close it
+            self.close(abort=True)
+            raise
 
     def __enter__(self) -> RenderPool:
         return self
