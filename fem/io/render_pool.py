@@ -136,6 +136,11 @@ class RenderPool:
         self.warn = warn or (lambda s: None)
         self.times: dict[str, float] = {}
         self._failed = False
+        # Python ignores SIGPIPE (a write to a dead worker's pipe is an error, then the
+        # pool reports the crash); a library may have reset it (gmsh does), and then that
+        # write would kill this process
+        with contextlib.suppress(ValueError):  # not the main thread: leave it
+            signal.signal(signal.SIGPIPE, signal.SIG_IGN)
         context = multiprocessing.get_context("spawn")
         self._executor = ProcessPoolExecutor(
             max_workers=1, mp_context=context, initializer=_initialize,
