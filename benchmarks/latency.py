@@ -12,13 +12,17 @@ older commit), and prints
 
 1. per run and as the median: wall time, CPU time (user + system, the renderer child
    included) and peak RSS (the largest single process, as ``/usr/bin/time`` reports it);
-2. the median wall time of each stage, from the run's ``timings.json``: interpreter and
-   imports (``startup``, ``load case``, ``imports``), assembly, factorization, eigsh
-   (``modal solve``), static solve, harmonic sweep, tables and VTU files, figures, the
-   wait for the mode renderings, ``report.html``, and ``other`` (the wall time no stage
-   accounts for: swapping the results directory in, exit); then the renderer child's own
-   start-up (pyvista import, OpenGL context, warm-up picture) and rendering time and
-   CPU, which overlap the stages above.
+2. the median wall time of each stage, from the run's ``timings.json``: loading the case
+   and importing matplotlib, assembly, factorization, eigsh (``modal solve``), static
+   solve, harmonic sweep, tables and VTU files, figures, the wait for the mode
+   renderings, ``report.html``, and ``other`` (the wall time no stage accounts for: the
+   interpreter and its imports, swapping the results directory in, exit); then the
+   renderer worker's own start-up (pyvista import, OpenGL context, warm-up picture) and
+   rendering time and CPU, which overlap the stages above.
+
+``--optimisations`` instead prints one row per optimisation, each switched off alone in
+fresh processes (the time it concerns with it and without it); ``--before DIR`` runs
+another checkout and this one alternately and prints both reports.
 
 The machine's load average is printed before and after: on a shared machine the CPU
 times are steadier than the wall times.
