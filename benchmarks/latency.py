@@ -12,13 +12,17 @@ older commit), and prints
 
 1. per run and as the median: wall time, CPU time (user + system, the renderer child
    included) and peak RSS (the largest single process, as ``/usr/bin/time`` reports it);
-2. the median wall time of each stage, from the run's ``timings.json``: interpreter and
-   imports (``startup``, ``load case``, ``imports``), assembly, factorization, eigsh
-   (``modal solve``), static solve, harmonic sweep, tables and VTU files, figures, the
-   wait for the mode renderings, ``report.html``, and ``other`` (the wall time no stage
-   accounts for: swapping the results directory in, exit); then the renderer child's own
-   start-up (pyvista import, OpenGL context, warm-up picture) and rendering time and
-   CPU, which overlap the stages above.
+2. the median wall time of each stage, from the run's ``timings.json``: loading the case
+   and importing matplotlib, assembly, factorization, eigsh (``modal solve``), static
+   solve, harmonic sweep, tables and VTU files, figures, the wait for the mode
+   renderings, ``report.html``, and ``other`` (the wall time no stage accounts for: the
+   interpreter and its imports, swapping the results directory in, exit); then the
+   renderer worker's own start-up (pyvista import, OpenGL context, warm-up picture) and
+   rendering time and CPU, which overlap the stages above.
+
+``--optimisations`` instead prints one row per optimisation, each switched off alone in
+fresh processes (the time it concerns with it and without it); ``--before DIR`` runs
+another checkout and this one alternately and prints both reports.
 
 The machine's load average is printed before and after: on a shared machine the CPU
 times are steadier than the wall times.
@@ -44,7 +48,7 @@ CASE = REPO / "cases" / "l35.yaml"
 
 #: report rows: label -> the timings.json stages summed into it
 GROUPS: dict[str, tuple[str, ...]] = {
-    "interpreter + imports": ("startup", "load case", "imports", "import matplotlib"),
+    "load case, import matplotlib": ("startup", "load case", "imports", "import matplotlib"),
     "assembly": ("assemble model",),
     "factor K - sigma M": ("factor K - sigma M",),
     "eigsh (modal solve)": ("modal solve",),
@@ -116,7 +120,7 @@ def grouped(run: Run) -> dict[str, float]:
     known = {s for names in GROUPS.values() for s in names}
     extra = {s: t for s, t in run.stages_s.items() if s not in known}
     rows.update(extra)
-    rows["other (exit, directory swap, ...)"] = run.wall_s - sum(run.stages_s.values())
+    rows["other (interpreter, imports, exit, swap)"] = run.wall_s - sum(run.stages_s.values())
     return rows
 
 
@@ -158,6 +162,73 @@ def print_breakdown(runs: Sequence[Run]) -> None:
                 print(f"  {label:<34}  {median(values):>6.2f}")
 
 
+#: the optimisations, each switched off alone (in a fresh process, as a run meets them):
+#: name -> (what is timed, Python code run before the timed part that switches it off)
+_FIGURES = """
+import sys, time
+from fem.case import load_case
+from fem.pipeline import analyse
+case = load_case(sys.argv[2], sys.argv[3:])
+an = analyse(case)
+from fem import plot
+OFF
+h, d = an.harmonic, sys.argv[1]
+t0 = time.perf_counter()
+plot.bode(f"{d}/bode.png", h, an.modal.frequencies_hz, case.sensor.band_hz)
+plot.levels(f"{d}/levels.png", h)
+plot.calibration(f"{d}/calibration.png", h.calibration)
+print(time.perf_counter() - t0)
+"""
+_EXIT = """
+import os, sys, time
+from fem.cli import main
+code = main(["run", sys.argv[2], "--out", sys.argv[1] + "/r", *sum((["--set", kv]
+            for kv in sys.argv[3:]), [])])
+sys.stdout.write(f"{time.time()}\\n"); sys.stdout.flush()
+OFF
+"""
+#: name -> (snippet, code that keeps the optimisation on, code that switches it off)
+OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
+    "log-axis minor ticks as one collection per axis (fem/plot.py)": (
+        _FIGURES,
+        "",
+        "plot._finish_log_axes = lambda fig: None\n"
+        "plot._grid = lambda ax: ax.grid(True, which='both', alpha=plot.GRID_ALPHA)",
+    ),
+    "os._exit after the run, no interpreter teardown (fem/cli.py)": (
+        _EXIT, "os._exit(0)", "",
+    ),
+}  # fmt: skip
+
+
+def _timed_snippet(code: str, case: Path, overrides: Sequence[str]) -> float:
+    """Seconds the snippet reports (figures) or from its stamp to its exit (exit)."""
+    tmp = Path(tempfile.mkdtemp(prefix="jerkfem-latency-"))
+    try:
+        env = dict(os.environ, PYTHONPATH=str(REPO))
+        proc = subprocess.run(
+            [sys.executable, "-c", code, str(tmp), str(case), *overrides], cwd=REPO, env=env,
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, check=True,
+        )  # fmt: skip
+        value = float(proc.stdout.split()[-1])
+        return value if value < 1e6 else time.time() - value
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def print_optimisations(case: Path, overrides: Sequence[str], runs: int) -> None:
+    """One row per optimisation: the time it concerns with it and with it switched off
+    (alone), medians of ``runs`` fresh processes each, alternating."""
+    print(f"\n{'optimisation (median s)':<74}  {'on':>6}  {'off':>6}  {'worth':>6}")
+    for label, (snippet, on_code, off_code) in OPTIMISATIONS.items():
+        on, off = [], []
+        for _ in range(runs):
+            on.append(_timed_snippet(snippet.replace("OFF", on_code), case, overrides))
+            off.append(_timed_snippet(snippet.replace("OFF", off_code), case, overrides))
+        a, b = median(on), median(off)
+        print(f"{label:<74}  {a:>6.2f}  {b:>6.2f}  {b - a:>+6.2f}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("case", nargs="?", type=Path, default=CASE)
@@ -169,9 +240,38 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="run another checkout's jerkfem (python -m fem.cli with DIR first on "
         "PYTHONPATH), e.g. a git worktree of an older commit for a before/after table",
     )  # fmt: skip
+    p.add_argument(
+        "--before", type=Path, default=None, metavar="DIR",
+        help="another checkout (e.g. main before the redesign): runs it and this checkout "
+        "alternately and prints both tables and breakdowns",
+    )  # fmt: skip
+    p.add_argument(
+        "--optimisations", action="store_true",
+        help="one row per optimisation, each switched off alone in fresh processes",
+    )  # fmt: skip
     args = p.parse_args(argv)
     case = args.case.resolve()
     repo = None if args.repo is None else args.repo.resolve()
+    if args.optimisations:
+        print(f"case {case}; load average before: {load_average()}")
+        print_optimisations(case, args.overrides, args.runs)
+        print(f"load average after: {load_average()}")
+        return 0
+    if args.before is not None:
+        before_repo = args.before.resolve()
+        print(f"case {case}; {os.cpu_count()} CPUs; load average before: {load_average()}")
+        run_once(case, args.overrides, before_repo)
+        run_once(case, args.overrides, REPO)
+        before, after = [], []
+        for _ in range(args.runs):  # alternately: the machine's load hits both alike
+            before.append(run_once(case, args.overrides, before_repo))
+            after.append(run_once(case, args.overrides, REPO))
+        print(f"load average after: {load_average()}")
+        for label, runs in ((f"before ({before_repo})", before), ("this checkout", after)):
+            print(f"\n{label}:")
+            print_table(runs)
+            print_breakdown(runs)
+        return 0
     print(f"case {case.relative_to(REPO) if case.is_relative_to(REPO) else case}; "
           f"{os.cpu_count()} CPUs; load average before: {load_average()}")  # fmt: skip
     run_once(case, args.overrides, repo)  # warm-up: numba cache, file cache
