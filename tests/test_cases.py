@@ -47,6 +47,10 @@ REMOVED: dict[str, tuple[str, ...]] = {
 }
 #: study.csv columns that are not results (wall times)
 STUDY_SKIP = ("time_s",)
+#: study.csv is compared to 1e-8: its hex20 S_j comes from eigenvectors that ARPACK
+#: converges to about 1e-10, and the BLAS thread count during the Lanczos iterations
+#: (one thread since threadpoolctl also limits MKL) moves them by up to 1e-9
+STUDY_RTOL = 1e-8
 
 
 def _leaves(obj, prefix=""):
@@ -60,14 +64,14 @@ def _leaves(obj, prefix=""):
         yield prefix, obj
 
 
-def _same(a, b) -> bool:
+def _same(a, b, rtol: float = 1e-10) -> bool:
     if isinstance(a, bool) or isinstance(b, bool) or not isinstance(a, (int, float)):
         return a == b
     if not isinstance(b, (int, float)):
         return False
     if math.isnan(a) and math.isnan(b):
         return True
-    return math.isclose(a, b, rel_tol=1e-10, abs_tol=1e-300)
+    return math.isclose(a, b, rel_tol=rtol, abs_tol=1e-300)
 
 
 def _removed(name: str, key: str) -> bool:
@@ -135,7 +139,7 @@ def test_study_matches_baseline(name, tmp_path):
             assert col in row_new, f"{name}: column {col} lost"
             a, b = value, row_new[col]
             try:
-                same = _same(float(a), float(b))
+                same = _same(float(a), float(b), STUDY_RTOL)
             except ValueError:
                 same = a == b
             assert same, f"{name} design {row_old['design']}: {col} {a} -> {b}"
