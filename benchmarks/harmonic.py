@@ -1,20 +1,27 @@
-"""Benchmark: cost of the harmonic sweep, modal and full method (issue 4).
+"""Benchmark: the full harmonic method by Krylov reduced model against per-frequency
+direct solves and modal superposition (issue 17, part 1).
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/harmonic.py [--mesh 1mm] [--points 601]
-        [--full-frequencies 3] [--backends superlu pardiso mumps]
+    .venv/bin/python benchmarks/harmonic.py [--mesh 1mm] [--direct-frequencies 8]
+        [--dampings case structural rayleigh]
 
-1. **Modal sweep overhead**: on the L-35 mesh, the time of the whole harmonic stage of
-   ``jerkfem run`` (``fem.pipeline.harmonic_sweep``: a ``--points`` frequency grid plus the
-   clustered points, 9 acceleration levels, the sensitivity band, the calibration points
-   and the full-field probes) relative to the modal solve it reuses (factorization of
-   K - sigma M + six-mode eigsh). Aim: under 5 % extra.
-2. **Full method**: seconds per frequency of ``fem.solve.harmonic.full_transfer`` (one
-   complex symmetric factorization and solve per frequency) for each installed backend
-   that handles complex symmetric matrices (CHOLMOD does not: it is never offered one).
+For each damping model (the case's constant modal ratio 0.02, structural eta = 0.04,
+Rayleigh fitted to zeta = 0.02 at 10 and 200 Hz), on the L-35 with the default sweep
+(``harmonic.points`` 301 plus the clustered points, all levels, band, calibration and
+probes), in a subprocess of its own:
 
-Each backend runs in its own subprocess so that its peak memory is its own.
+* **modal**: the modal solve (factor K - sigma M, six modes, static) plus the modal sweep
+  (``fem.pipeline.harmonic_sweep`` with ``harmonic.method: modal``);
+* **Krylov**: the same modal solve plus the sweep with ``harmonic.method: full`` (the
+  Krylov reduced model seeded with the modes, first expansion point the modal solve's
+  factorization); also the Krylov solve alone on the sweep grid (own factorization at
+  the middle of the range, no modes);
+* **full-direct**: ``fem.solve.harmonic.full_transfer`` timed on ``--direct-frequencies``
+  frequencies of the sweep (0 Hz, 40 Hz, the top of the range and the points nearest the
+  first resonance) and extrapolated per frequency to every frequency the full-direct sweep
+  solves; the largest relative difference of the Krylov sweep to it, in gyroscope
+  rotation and tip deflection, is taken on those frequencies.
 """
 
 from __future__ import annotations
@@ -22,7 +29,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import time
@@ -37,67 +43,75 @@ if str(REPO) not in sys.path:
 
 from benchmarks.peers import CASE, machine, mesh_overrides  # noqa: E402
 
+DAMPINGS = {
+    "case": [],
+    "structural": ["harmonic.damping={structural: 0.04}"],
+    "rayleigh": ["harmonic.damping={rayleigh: {ratio: 0.02, frequencies: [10 Hz, 200 Hz]}}"],
+}
 
-def worker_modal(mesh: str, points: int) -> dict[str, Any]:
+
+def worker(mesh: str, damping: str, n_direct: int) -> dict[str, Any]:
     import scipy.sparse as sp
 
     from fem.builders import build_model
     from fem.case import load_case
     from fem.model import AXES
-    from fem.pipeline import harmonic_sweep
+    from fem.pipeline import _probe_frequencies, damping_model, harmonic_sweep
+    from fem.solve.harmonic import full_transfer
+    from fem.solve.krylov import krylov_solve
     from fem.solve.modal import factor_shifted, solve_modal
     from fem.solve.static import solve_static_shifted
 
+    overrides = [*mesh_overrides(mesh), *DAMPINGS[damping]]
     build_model(load_case(CASE, ["mesh.size=2 mm"]))  # numba warm-up
-    case = load_case(CASE, [*mesh_overrides(mesh), f"harmonic.points={points}"])
+    case = load_case(CASE, overrides)
     model = build_model(case)
+    load = -model.influence[:, AXES["z"]]
     factor_shifted(model.K[:300, :300], sp.identity(300, format="csr"))  # library load
     t = time.perf_counter()
     lu, sigma = factor_shifted(model.K, model.M)
-    t_factor = time.perf_counter() - t
-    t = time.perf_counter()
     modal = solve_modal(
         model.K, model.M, 6, model.influence, model.total_mass, sigma, "auto", 1e-12, lu
     )
-    t_eig = time.perf_counter() - t
-    load = -model.influence[:, AXES["z"]]
-    t = time.perf_counter()
     static = solve_static_shifted(model.K, load, lu)
-    t_static = time.perf_counter() - t
+    t_modal_solve = time.perf_counter() - t
     t = time.perf_counter()
-    h = harmonic_sweep(case, model, modal, load, static, False)
-    t_h = time.perf_counter() - t
-    return {
-        "n_dofs": model.n_dofs, "backend": lu.backend, "factor_s": t_factor, "eigsh_s": t_eig,
-        "static_s": t_static, "harmonic_s": t_h, "n_freq": int(h.freq_hz.size),
-        "n_levels": int(h.levels.size), "peak_rss_mb": _rss(),
-    }  # fmt: skip
-
-
-def worker_full(mesh: str, backend: str, n_freq: int) -> dict[str, Any]:
-    import scipy.sparse as sp
-
-    from fem.builders import build_model
-    from fem.case import load_case
-    from fem.model import AXES
-    from fem.solve.harmonic import DampingModel, full_transfer
-
-    case = load_case(CASE, mesh_overrides(mesh))
-    model = build_model(case)
-    load = -model.influence[:, AXES["z"]]
+    harmonic_sweep(case, model, modal, load, static, False)
+    t_modal_sweep = time.perf_counter() - t
+    case_full = load_case(CASE, [*overrides, "harmonic.method=full"])
+    t = time.perf_counter()
+    h = harmonic_sweep(case_full, model, modal, load, static, False, factorization=(lu, sigma))
+    t_krylov = time.perf_counter() - t
+    dmodel = damping_model(case.harmonic.damping)
+    t = time.perf_counter()
+    alone = krylov_solve(model.K, model.M, load, h.freq_hz, dmodel)
+    t_alone = time.perf_counter() - t
+    # full-direct: the frequencies it would solve, timed on a subset
+    spec = case.harmonic
+    wanted = np.unique(np.concatenate([h.freq_hz, case.calibration.frequencies_hz,
+                                       _probe_frequencies(spec.probes, modal)]))  # fmt: skip
+    f = h.freq_hz
+    f1 = modal.frequencies_hz[0]
+    picks = [0, int(np.argmin(abs(f - 40.0))), f.size - 1]
+    picks += [int(i) for i in np.argsort(abs(f - f1)) if int(i) not in picks]
+    picks = sorted(picks[:n_direct])
     R = sp.vstack([model.readouts["tip_uz"], model.readouts["gyro_ry"]]).tocsr()
-    freqs = np.linspace(20.0, 280.0, n_freq)
     t = time.perf_counter()
-    resp = full_transfer(model.K, model.M, load, freqs, DampingModel("ratio", ratio=0.02), R,
-                         backend=backend)  # fmt: skip
-    wall = time.perf_counter() - t
-    tip = float(abs(resp[0, 0]) * 9.80665e3)
-    return {"n_dofs": model.n_dofs, "s_per_freq": wall / n_freq, "n_freq": n_freq,
-            "tip_mm_per_g_20hz": tip, "peak_rss_mb": _rss()}  # fmt: skip
-
-
-def _rss() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    direct = full_transfer(model.K, model.M, load, f[picks], dmodel, R)
+    per_freq = (time.perf_counter() - t) / len(picks)
+    diff_tip = np.abs(h.tip_per_accel[picks] - direct[:, 0]) / np.abs(direct[:, 0])
+    diff_theta = np.abs(h.theta_per_accel[picks] - direct[:, 1]) / np.abs(direct[:, 1])
+    return {
+        "n_dofs": model.n_dofs, "n_freq": int(f.size), "n_wanted": int(wanted.size),
+        "n_levels": int(h.levels.size), "damping": dmodel.describe(),
+        "modal_solve_s": t_modal_solve, "modal_sweep_s": t_modal_sweep,
+        "krylov_sweep_s": t_krylov, "krylov_alone_s": t_alone,
+        "krylov_alone": f"{alone.basis.shape[1]} vectors, {len(alone.shifts_hz)} points, "
+        f"{alone.factorizations} factorizations, worst residual {alone.residuals.max():.1e}",
+        "note": h.damping_note[h.damping_note.rindex("(full") + 1 : -1],
+        "direct_per_freq_s": per_freq, "direct_freqs": [float(x) for x in f[picks]],
+        "diff_tip": float(diff_tip.max()), "diff_theta": float(diff_theta.max()),
+    }  # fmt: skip
 
 
 def call(spec: dict[str, Any]) -> dict[str, Any]:
@@ -113,53 +127,49 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     ap.add_argument("--mesh", default="1mm")
-    ap.add_argument("--points", type=int, default=601)
-    ap.add_argument("--full-frequencies", type=int, default=3)
-    ap.add_argument("--backends", nargs="+", default=None)
+    ap.add_argument("--direct-frequencies", type=int, default=8)
+    ap.add_argument("--dampings", nargs="+", default=list(DAMPINGS), choices=list(DAMPINGS))
     args = ap.parse_args(argv)
     if args.worker:
         spec = json.loads(args.worker)
-        if spec["task"] == "modal":
-            r = worker_modal(spec["mesh"], spec["points"])
-        else:
-            r = worker_full(spec["mesh"], spec["backend"], spec["n_freq"])
-        print("RESULT " + json.dumps(r))
+        print("RESULT " + json.dumps(worker(spec["mesh"], spec["damping"], spec["n_direct"])))
         return 0
 
-    from fem.solve.linalg import CAPABILITIES, available_backends
-
-    print(f"# Harmonic sweep cost, L-35 {args.mesh}\n\nMachine: {machine()}; load average "
-          f"{os.getloadavg()[0]:.1f}\n")  # fmt: skip
-    m = call({"task": "modal", "mesh": args.mesh, "points": args.points})
-    if "error" in m:
-        print(f"modal benchmark failed: {m['error']}")
-        return 1
-    modal = m["factor_s"] + m["eigsh_s"]
-    print(f"{m['n_dofs']} DOFs, backend {m['backend']}\n")
-    print("| stage | seconds | relative to the modal solve |")
-    print("|---|---|---|")
-    print(f"| modal solve (factor {m['factor_s']:.2f} s + eigsh {m['eigsh_s']:.2f} s) | "
-          f"{modal:.2f} | 100 % |")  # fmt: skip
-    print(f"| static 1 G (CG on the shifted factor) | {m['static_s']:.3f} | "
-          f"{100 * m['static_s'] / modal:.2f} % |")  # fmt: skip
-    print(
-        f"| harmonic stage: {m['n_freq']} frequencies x {m['n_levels']} levels + band, "
-        f"calibration, probes | {m['harmonic_s']:.3f} | {100 * m['harmonic_s'] / modal:.2f} % |"
-    )
-    print("\nFull method (one complex symmetric factorization per frequency):\n")
-    print("| backend | s per frequency | tip at 20 Hz (mm/G) | peak RSS (MB) |")
-    print("|---|---|---|---|")
-    backends = args.backends or [
-        b for b in available_backends() if "complex_symmetric" in CAPABILITIES[b]
-    ]
-    for b in backends:
-        nf = 1 if b == "superlu" and m["n_dofs"] > 2e4 else args.full_frequencies
-        r = call({"task": "full", "mesh": args.mesh, "backend": b, "n_freq": nf})
+    print(f"# Full harmonic method: Krylov against full-direct and modal, L-35 {args.mesh}\n\n"
+          f"Machine: {machine()}; load average {os.getloadavg()[0]:.1f}\n")  # fmt: skip
+    rows = []
+    for name in args.dampings:
+        r = call({"mesh": args.mesh, "damping": name, "n_direct": args.direct_frequencies})
         if "error" in r:
-            print(f"| {b} | failed: {r['error']} | | |")
-            continue
-        print(f"| {b} | {r['s_per_freq']:.2f} (over {nf}) | {r['tip_mm_per_g_20hz']:.6f} | "
-              f"{r['peak_rss_mb']:.0f} |", flush=True)  # fmt: skip
+            print(f"{name}: failed: {r['error']}")
+            return 1
+        rows.append(r)
+        print(f"- {name}: {r['damping']}; Krylov in the sweep: {r['note']}; Krylov alone: "
+              f"{r['krylov_alone']}; full-direct timed at "
+              f"{', '.join(f'{x:.4g}' for x in r['direct_freqs'])} Hz", flush=True)  # fmt: skip
+    r0 = rows[0]
+    print(f"\n{r0['n_dofs']} DOFs; sweep of {r0['n_freq']} frequencies x {r0['n_levels']} "
+          f"levels (+ band, calibration, probes); full-direct solves {r0['n_wanted']} "
+          "frequencies: its time is extrapolated from the seconds per frequency measured on "
+          f"{args.direct_frequencies} of them. Times in seconds; 'total' includes the modal "
+          "solve (factor + six modes + static) every method runs first.\n")  # fmt: skip
+    print(
+        "| damping | full-direct sweep (extrapolated) | Krylov sweep | Krylov alone | "
+        "modal sweep | modal solve | direct/Krylov (sweep) | direct/Krylov (total) | "
+        "Krylov/modal (total) | max rel. diff. rotation | max rel. diff. tip |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for name, r in zip(args.dampings, rows, strict=True):
+        direct = r["direct_per_freq_s"] * r["n_wanted"]
+        solve = r["modal_solve_s"]
+        krylov = r["krylov_sweep_s"]
+        print(f"| {name} | {direct:.0f} ({r['direct_per_freq_s']:.2f} per freq) | "
+              f"{krylov:.2f} | {r['krylov_alone_s']:.2f} | {r['modal_sweep_s']:.2f} | "
+              f"{solve:.2f} | {direct / krylov:.0f}x | "
+              f"{(solve + direct) / (solve + krylov):.0f}x | "
+              f"{(solve + krylov) / (solve + r['modal_sweep_s']):.2f}x | "
+              f"{r['diff_theta']:.1e} | {r['diff_tip']:.1e} |", flush=True)  # fmt: skip
+    print("\nTargets (issue 17): direct/Krylov >= 20x, Krylov/modal <= 3x, max rel. diff. < 1e-6.")
     return 0
 
 

@@ -44,7 +44,8 @@ from fem.sensor import (
     sensitivities,
 )
 from fem.solve.harmonic import DampingModel, frequency_grid, full_transfer, modal_transfer
-from fem.solve.linalg import choose_backend, factorize
+from fem.solve.krylov import krylov_solve
+from fem.solve.linalg import Factorization, choose_backend, factorize
 from fem.solve.modal import ModalResult, factor_shifted, solve_modal
 from fem.solve.static import solve_static, solve_static_shifted
 
@@ -160,7 +161,7 @@ def prepare(
     # the sweep's cost, before meshing when it does not need the model's real size (a
     # generated mesh's size is estimated; modal superposition does not depend on it)
     sweep = None
-    needs_model = extent is None and case.harmonic is not None and case.harmonic.method == "full"
+    needs_model = extent is None and case.harmonic is not None and case.harmonic.method != "modal"
     if not needs_model:
         size = (0.0, 0.0) if extent is None else model_size_estimate(case, extent)
         sweep = check_sweep_cost(case, *size, force)
@@ -236,7 +237,7 @@ def analyse(
             echo(f"  harmonic sweep: {prepared.sweep.describe()}")
         harmonic = stages.run(
             "harmonic sweep", harmonic_sweep, case, model, modal, load_unit, static_unit,
-            progress,
+            progress, factorization=(lu_shift, sigma),
         )  # fmt: skip
     forms = stages.run("closed forms", closed_forms.evaluate, case)
     response = response_warnings(case, float(modal.frequencies_hz[0]), static.gyro_rotation)
@@ -267,9 +268,12 @@ def harmonic_sweep(
     load: np.ndarray,
     static_unit: np.ndarray,
     progress: bool,
+    factorization: tuple[Factorization, float] | None = None,
 ) -> HarmonicResult:
     """The harmonic sweep of ``case.harmonic``: transfer functions, the jerk sensitivity,
-    its band statistics, the probes and the calibration curve."""
+    its band statistics, the probes and the calibration curve. ``factorization``: the
+    modal solve's ``(lu, sigma)`` of K - sigma M, the Krylov method's first expansion
+    point."""
     spec = case.harmonic
     damping = damping_model(spec.damping)
     ratios = damping.modal_ratios(modal.omega)
@@ -295,28 +299,47 @@ def harmonic_sweep(
 
     else:
         eta = damping.full_eta()
-        note = damping.describe() + (
-            f" applied as structural loss factor eta = 2 zeta = {eta:g} (full solve)"
-            if damping.kind == "ratio"
-            else " (full complex solve)"
-        )
         band_grid = freqs[(freqs >= band[0]) & (freqs <= band[1])]
         if band_grid.size < 2:
             band_grid = np.linspace(band[0], band[1], 5)
         # every frequency any output needs, each solved once (the costly part)
         wanted = np.unique(np.concatenate([freqs, band_grid, cal_f, probes_hz]))
-        lu0 = factorize(model.K, symmetric=True, definite=True)
-        with tqdm(total=wanted.size, desc="  full harmonic solves", unit="freq",
-                  file=sys.stderr, disable=not progress, leave=False) as bar:  # fmt: skip
-            solved = full_transfer(
-                model.K, model.M, load, wanted, damping, None, progress=bar.update,
-                static_factorization=lu0,
-            )  # fmt: skip
         index = {float(f): i for i, f in enumerate(wanted)}
+        if spec.method == "full":
+            krylov = krylov_solve(
+                model.K, model.M, load, wanted, damping, seed=modal.shapes,
+                factorization=factorization,
+            )  # fmt: skip
+            how = (
+                f"full system by a Krylov reduced model: {krylov.basis.shape[1]} vectors, "
+                f"{len(krylov.shifts_hz)} expansion point(s), relative residual at most "
+                f"{krylov.residuals.max():.1e}"
+            )
+            coefficients = krylov.coefficients[:, :, 0]
 
-        def transfer(f, project=R):
-            u = solved[[index[float(x)] for x in np.atleast_1d(f)]]
-            return u if project is None else np.asarray((project @ u.T).T)
+            def transfer(f, project=R):
+                left = krylov.basis if project is None else np.asarray(project @ krylov.basis)
+                return coefficients[[index[float(x)] for x in np.atleast_1d(f)]] @ left.T
+
+        else:
+            how = "full complex solve per frequency"
+            lu0 = factorize(model.K, symmetric=True, definite=True)
+            with tqdm(total=wanted.size, desc="  full harmonic solves", unit="freq",
+                      file=sys.stderr, disable=not progress, leave=False) as bar:  # fmt: skip
+                solved = full_transfer(
+                    model.K, model.M, load, wanted, damping, None, progress=bar.update,
+                    static_factorization=lu0,
+                )  # fmt: skip
+
+            def transfer(f, project=R):
+                u = solved[[index[float(x)] for x in np.atleast_1d(f)]]
+                return u if project is None else np.asarray((project @ u.T).T)
+
+        note = damping.describe() + (
+            f" applied as structural loss factor eta = 2 zeta = {eta:g} ({how})"
+            if damping.kind == "ratio"
+            else f" ({how})"
+        )
 
     resp = transfer(freqs)
     tip_pa, theta_pa = resp[:, 0], resp[:, 1]

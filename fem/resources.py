@@ -177,6 +177,13 @@ OUTPUT_BYTES_PER_POINT = 400.0
 #: models scale with their factor size
 FULL_SECONDS_PER_SOLVE = 6.0
 FULL_REFERENCE_BYTES = 0.39e9
+#: the Krylov full method (fem.solve.krylov): about two real factorizations (the modal
+#: solve's is reused; half a complex one's cost each), a basis of some 20 vectors, and
+#: per frequency a projected solve plus the true residual (products with K V and M V):
+#: 1.5e-8 s per frequency, vector and DOF measured on the 1 mm L-35 (2 busy cores)
+KRYLOV_FACTORIZATIONS = 2
+KRYLOV_VECTORS = 20
+KRYLOV_SECONDS_PER_ENTRY = 1.5e-8
 #: refused unless --force: a sweep longer than an hour, or result files beyond 1 GB
 MAX_SWEEP_SECONDS = 3600.0
 MAX_OUTPUT_BYTES = 2.0**30
@@ -197,11 +204,15 @@ class SweepCost:
     output_bytes: float  # result files (frf.csv dominates)
 
     def describe(self) -> str:
-        what = (
-            f"{self.solves:.3g} full complex solves"
-            if self.solves
-            else f"{self.frequencies:.3g} frequencies by modal superposition"
-        )
+        if self.method == "full":
+            what = (
+                f"{self.frequencies:.3g} frequencies by a Krylov reduced model of the full "
+                f"system (about {self.solves:.3g} factorizations)"
+            )
+        elif self.solves:
+            what = f"{self.solves:.3g} full complex solves"
+        else:
+            what = f"{self.frequencies:.3g} frequencies by modal superposition"
         return (
             f"{what}, {_duration(self.seconds)}, {_size(self.bytes)} of memory and "
             f"{_size(self.output_bytes)} of files"
@@ -245,9 +256,15 @@ def estimate_sweep_cost(case, n_dofs: float, nnz: float) -> SweepCost | None:
         )  # fmt: skip
     solves = grid + extra
     factor = factor_bytes(n_dofs, nnz, "pardiso", complex_values=True)
-    seconds = FULL_SECONDS_PER_SOLVE * solves * max(factor / FULL_REFERENCE_BYTES, 0.05)
+    per_solve = FULL_SECONDS_PER_SOLVE * max(factor / FULL_REFERENCE_BYTES, 0.05)
+    if spec.method == "full":  # Krylov: real factorizations, projected solves, residuals
+        seconds = 0.5 * per_solve * KRYLOV_FACTORIZATIONS
+        seconds += KRYLOV_SECONDS_PER_ENTRY * solves * KRYLOV_VECTORS * n_dofs
+        held = 8.0 * n_dofs * 3 * KRYLOV_VECTORS + 16.0 * solves * KRYLOV_VECTORS
+        return SweepCost("full", solves, KRYLOV_FACTORIZATIONS, seconds, held + factor, output)
+    seconds = per_solve * solves
     held = 16.0 * n_dofs * solves  # every solved response is kept until the end
-    return SweepCost("full", grid, solves, seconds, held + factor, output)
+    return SweepCost("full-direct", grid, solves, seconds, held + factor, output)
 
 
 def check_sweep_cost(case, n_dofs: float, nnz: float, force: bool = False) -> SweepCost | None:
@@ -267,7 +284,7 @@ def check_sweep_cost(case, n_dofs: float, nnz: float, force: bool = False) -> Sw
     else:
         return cost
     fix = "use fewer harmonic.points"
-    if cost.method == "full":
+    if cost.method != "modal":
         fix += " or harmonic.method: modal"
     raise CaseError(
         "harmonic.points",

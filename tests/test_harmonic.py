@@ -118,16 +118,22 @@ def test_rayleigh_fit_gives_ratio_at_both_frequencies():
     assert z[2] < 0.02
 
 
-def test_analyse_says_the_full_sweep_cost_before_it_starts():
+@pytest.mark.parametrize(
+    ("method", "estimate"),
+    [
+        ("full-direct", "12 full complex solves"),  # 5 + 4 calibration + 3 probes
+        ("full", "12 frequencies by a Krylov reduced model of the full system"),
+    ],
+)
+def test_analyse_says_the_full_sweep_cost_before_it_starts(method, estimate):
     """One line with the estimate, printed before the sweep stage begins."""
     from fem.case import load_case
     from fem.pipeline import analyse
 
-    overrides = ["harmonic.method=full", "harmonic.points=5", "harmonic.cluster=false"]
+    overrides = [f"harmonic.method={method}", "harmonic.points=5", "harmonic.cluster=false"]
     case = load_case("cases/l35.yaml", ["mesh.element=beam", *overrides])
     lines: list[str] = []
     analysis = analyse(case, echo=lines.append, progress=False)
-    estimate = next(i for i, s in enumerate(lines) if "full complex solves" in s)
-    assert lines[estimate + 1] == "  harmonic sweep ..."
-    assert "12 full complex solves" in lines[estimate]  # 5 + 4 calibration + 3 probes
-    assert analysis.harmonic is not None and analysis.harmonic.method == "full"
+    index = next(i for i, s in enumerate(lines) if estimate in s)
+    assert lines[index + 1] == "  harmonic sweep ..."
+    assert analysis.harmonic is not None and analysis.harmonic.method == method

@@ -95,13 +95,13 @@ def test_a_ten_million_point_sweep_is_refused_in_milliseconds() -> None:
 
 
 def test_a_full_sweep_that_would_take_hours_is_refused() -> None:
-    error, _ = _refusal(["harmonic.method=full", "harmonic.points=20000"])
+    error, _ = _refusal(["harmonic.method=full-direct", "harmonic.points=20000"])
     assert error.key == "harmonic.points"
     assert "full complex solves" in str(error) and "harmonic.method: modal" in str(error)
 
 
 def test_prepare_estimates_the_sweep_of_the_shipped_case() -> None:
-    prepared = prepare(load_case(L35, ["harmonic.method=full"]))
+    prepared = prepare(load_case(L35, ["harmonic.method=full-direct"]))
     assert prepared.sweep is not None and prepared.sweep.solves > 301
     assert 0 < prepared.sweep.seconds < MAX_SWEEP_SECONDS
     assert "full complex solves" in prepared.sweep.describe()

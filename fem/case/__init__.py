@@ -26,7 +26,7 @@ contract declared by the schema in :mod:`fem.case.schema` (unknown keys are erro
       range: [0 Hz, 300 Hz]
       points: 301
       cluster: true
-      method: modal                 # modal | full
+      method: modal                 # modal | full (Krylov) | full-direct
       direction: z                  # x | y | z
       accelerations: [0.1 G, 0.25 G, 0.5 G, 0.75 G, 1.0 G, 1.25 G, 1.5 G, 1.75 G, 2.0 G]
       damping: {ratio: 0.02}        # or {structural: 0.04}, {rayleigh: {alpha: .., beta: ..}}

@@ -21,7 +21,7 @@ SET_ROLES = ("fixed", "coupling", "tip", "strip", "base")
 CELL_ROLES = ("strip", "base")
 COUPLINGS = ("distributing", "rigid")
 SURFACES = ("top", "bottom", "all")
-METHODS = ("modal", "full")
+METHODS = ("modal", "full", "full-direct")
 AXES = ("x", "y", "z")
 REFERENCES: tuple[str, ...] = tuple(REFERENCE_MODULES)
 """The registered references a case may compare with (top-level ``reference``): the

@@ -12,7 +12,10 @@ Two methods, both per unit acceleration (the response is linear: levels only sca
            u = K^-1 f + sum_i phi_i (phi_i^T f) [1 / (lam_i - w^2 + i D_i(w)) - 1 / lam_i]
            with D_i = 2 zeta_i w_i w (modal ratio), eta lam_i (structural) or
            (alpha + beta lam_i) w (Rayleigh).
-``full``   a complex sparse solve per frequency. A modal ratio has no matrix form; it
+``full``   the full system K(1 + i eta) + i w C - w^2 M by an adaptive Krylov reduced
+           model checked by its true residual at every frequency (:mod:`fem.solve.krylov`).
+``full-direct``  a complex sparse solve per frequency (:func:`full_transfer`), the
+           reference. In both full methods a modal ratio, which has no matrix form,
            enters as its structural equivalent eta = 2 zeta (exact at resonance).
 """
 
