@@ -84,7 +84,7 @@ def test_the_residual_check_adds_expansion_points_on_a_wide_range(small):
     damping = DampingModel("structural", structural=0.04)
     solution = krylov_solve(model.K, model.M, load, freqs, damping, steps=3)
     assert len(solution.shifts_hz) >= 2
-    assert solution.factorizations == len(solution.shifts_hz)
+    assert solution.factorizations == len(solution.shifts_hz) + len(solution.direct)
     assert np.all(solution.residuals <= solution.limits)
     assert solution.limits.max() < 1e-7
     krylov = solution.coefficients[:, :, 0] @ np.asarray(R @ solution.basis).T
