@@ -1,7 +1,7 @@
 """jerkfem: finite-element modal and harmonic analysis of cantilever jerk sensors.
 
-Data flows one way (see DESIGN.md): case -> mesh -> model -> K, M -> constraints ->
-modal -> harmonic -> sensor quantities -> files.  Everything inside is SI.
+Data flows one way (docs/architecture.md): case -> prepare (mesh, model, guards) ->
+analyse (modal, static, harmonic, sensor quantities) -> outputs.  Everything inside is SI.
 """
 
 __version__ = "0.1.0"

@@ -10,7 +10,7 @@ How it works (no Python loop over elements or DOF pairs anywhere):
    element kernel runs in parallel over the cells of each colour and adds every element
    matrix directly into the preallocated CSR data.
 
-Compared with filling COO triplets (DESIGN.md's first plan), this needs only the final
+Compared with filling COO triplets (the textbook way), this needs only the final
 ``nnz`` values: a hex20 element has 3600 triplets, so 2e5 hex20 cells would need ~17 GB
 of COO arrays (values and two index arrays, K and M) before the duplicate sum.
 """

@@ -15,7 +15,7 @@ DOFs ``q`` to all of them:
   master node's through a rigid offset.
 
 Reduced matrices are ``T^T A T``; a point mass on the reference node then contributes
-``G^T M_ref G`` (distributing) exactly as DESIGN.md asks. That term is a dense block over
+``G^T M_ref G`` (distributing; docs/conventions.md). That term is a dense block over
 all coupled DOFs, so :meth:`Reduction.reduced_matrices` keeps it factored
 (:mod:`fem.solve.lowrank`) instead of adding it to the sparse M.
 """

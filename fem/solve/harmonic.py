@@ -1,7 +1,7 @@
 """Harmonic base excitation: steady-state response to a unit base acceleration.
 
 The relative displacement u of a model whose supports move with acceleration
-``a e^{i w t}`` along direction d satisfies (DESIGN.md)
+``a e^{i w t}`` along direction d satisfies (docs/conventions.md)
 
     (K (1 + i eta) + i w C - w^2 M) u = -M r_d a.
 

@@ -5,7 +5,7 @@ right-hand sides and a ``backend`` name. Backends:
 
 ``superlu``  scipy's SuperLU: always there, any matrix, but slow and memory hungry
              (about 10x slower than the others on a 170k-DOF hex20 model, MemoryError
-             near 1e6 DOFs; DESIGN.md "Known pitfalls").
+             near 1e6 DOFs; benchmarks/README.md).
 ``pardiso``  Intel MKL PARDISO (:mod:`fem.solve.pardiso`, a ctypes binding of the ``mkl``
              wheel's ``libmkl_rt``, part of the default install on x86-64): real SPD,
              real symmetric indefinite, complex symmetric (*not* Hermitian), unsymmetric.
