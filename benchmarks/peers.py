@@ -16,7 +16,8 @@ Columns:
 * **CalculiX** (``ccx`` 2.20 from Debian ``calculix-ccx``; the script writes the deck):
   the same nodes and C3D20R elements, the base bottom fixed, the 5 g point mass on a
   DCOUP3D *DISTRIBUTING COUPLING over the same pinball nodes (*COUPLING +
-  *DISTRIBUTING ignores a *MASS: benchmarks/README.md, pitfalls of the peers), *FREQUENCY for six modes, then *STEADY STATE
+  *DISTRIBUTING ignores a *MASS: benchmarks/README.md, pitfalls of the peers),
+  *FREQUENCY for six modes, then *STEADY STATE
   DYNAMICS 0-300 Hz with 2 % modal damping, the 1 G base acceleration as *DLOAD GRAV
   plus a *CLOAD -m a on the mass node (GRAV does not load a *MASS). Wall time of the
   two-step job and of a *FREQUENCY-only job, the frequencies, and the 1 Hz tip response.
