@@ -187,8 +187,18 @@ code = main(["run", sys.argv[2], "--out", sys.argv[1] + "/r", *sum((["--set", kv
 sys.stdout.write(f"{time.time()}\\n"); sys.stdout.flush()
 OFF
 """
+_UNITS = """
+import sys, time
+t0 = time.perf_counter()
+OFF
+import fem.units
+print(time.perf_counter() - t0)
+"""
 #: name -> (snippet, code that keeps the optimisation on, code that switches it off)
 OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
+    "import pint without its dask import (fem/units.py)": (
+        _UNITS, "", "import pint",  # pint first: fem.units then skips its guard
+    ),
     "log-axis minor ticks as one collection per axis (fem/plot.py)": (
         _FIGURES,
         "",

@@ -19,8 +19,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
-G_ACCEL = 9.80665
-DEG = 180.0 / np.pi
+from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
+
+G_ACCEL = STANDARD_GRAVITY
+DEG = RAD_TO_DEG
 DPI = 130
 GRID_ALPHA = 0.3
 

@@ -26,6 +26,7 @@ import sys
 from dataclasses import dataclass
 from typing import Any
 
+from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
 from fem.errors import CaseError
 
 
@@ -48,10 +49,8 @@ def _import_pint():
 
 pint = _import_pint()
 
-G_ACCEL = 9.80665
-"""Standard gravity in m/s^2: 1 G."""
-RAD_TO_DEG = 180.0 / math.pi
-DEG_TO_RAD = math.pi / 180.0
+G_ACCEL = STANDARD_GRAVITY  # 1 G in m/s^2
+DEG_TO_RAD = 1.0 / RAD_TO_DEG
 
 _MAX_TEXT = 200
 

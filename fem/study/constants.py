@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import math
+from fem.constants import RAD_TO_DEG
 
 SOLID_METHODS = ("hex20", "hex8i", "hex8")
 FE_METHODS = ("beam", *SOLID_METHODS)
@@ -10,4 +10,4 @@ METHODS = (*FE_METHODS, "formulas")
 CRITERION = (3.0, 5.0)
 """Paper Sec. 2.3: f1 should lie 3-5 times above the top of the measured band."""
 
-DEG = 180.0 / math.pi
+DEG = RAD_TO_DEG

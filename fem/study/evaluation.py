@@ -13,6 +13,7 @@ import numpy as np
 
 from fem import analytic, closed_forms
 from fem.case import Case
+from fem.constants import RAD_TO_DEG
 from fem.errors import JerkfemError
 from fem.references import paper_l35, reference_of
 from fem.sensor import G_ACCEL, band_statistics
@@ -89,7 +90,7 @@ def fe_columns(case: Case, method: str) -> dict[str, Any]:
     out: dict[str, Any] = {f"f1_hz_{method}": f1}
     h = an.harmonic
     if h is not None:
-        gyro_mV = case.sensor.gyro_sensitivity * (math.pi / 180.0) * 1e3
+        gyro_mV = case.sensor.gyro_sensitivity / RAD_TO_DEG * 1e3
         out[f"S_j_band_mean_deg_s_per_G_s_{method}"] = float(h.band.mean)
         out[f"S_j_band_mean_mV_per_G_s_{method}"] = float(h.band.mean * gyro_mV)
         out[f"max_jerk_G_s_{method}"] = float(h.calibration.max_jerk_G_s)
