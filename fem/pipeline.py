@@ -28,9 +28,11 @@ from fem.errors import ModelError
 from fem.model import AXES, Model
 from fem.resources import (
     SweepCost,
+    TransientCost,
     check_factor_memory,
     check_mesh_size,
     check_sweep_cost,
+    check_transient_cost,
     model_size_estimate,
     rigid_body_modes,
 )
@@ -47,6 +49,7 @@ from fem.solve.harmonic import DampingModel, frequency_grid, full_transfer, moda
 from fem.solve.linalg import choose_backend, factorize
 from fem.solve.modal import ModalResult, factor_shifted, solve_modal
 from fem.solve.static import solve_static, solve_static_shifted
+from fem.transient.analysis import TransientResult, case_transient
 
 if TYPE_CHECKING:
     from fem.case import Case
@@ -108,6 +111,7 @@ class Prepared:
     factor_backend: str
     factor_bytes: float  # estimated memory of the first factorization
     sweep: SweepCost | None  # the harmonic sweep's estimated cost (None: no sweep)
+    transient: TransientCost | None = None  # the record, read, and its cost (None: none)
     warnings: tuple[str, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
 
@@ -122,6 +126,7 @@ class Analysis:
     static: StaticResult
     harmonic: HarmonicResult | None
     closed_forms: ClosedForms
+    transient: TransientResult | None = None
     timings: dict[str, float] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
 
@@ -173,9 +178,11 @@ def prepare(
     shift = None if shift_hz is None else (2 * np.pi * shift_hz) ** 2
     backend = choose_backend("spd" if shift is None else "real_symmetric")
     need = check_factor_memory(model.K, backend, force)
+    transient = check_transient_cost(case, model.n_dofs, force)
     return Prepared(
         case=case, model=model, mesh_extent=extent, shift=shift, factor_backend=backend,
-        factor_bytes=need, sweep=sweep, warnings=tuple(warnings), timings=stages.times,
+        factor_bytes=need, sweep=sweep, transient=transient, warnings=tuple(warnings),
+        timings=stages.times,
     )  # fmt: skip
 
 
@@ -238,6 +245,14 @@ def analyse(
             "harmonic sweep", harmonic_sweep, case, model, modal, load_unit, static_unit,
             progress,
         )  # fmt: skip
+    transient = None
+    if prepared.transient is not None:
+        if echo is not None:
+            echo(f"  transient: {prepared.transient.describe()}")
+        transient = stages.run(
+            "transient", case_transient, case, model, modal, harmonic, static_unit,
+            prepared.transient.record,
+        )  # fmt: skip
     forms = stages.run("closed forms", closed_forms.evaluate, case)
     response = response_warnings(case, float(modal.frequencies_hz[0]), static.gyro_rotation)
     for message in response:
@@ -245,7 +260,8 @@ def analyse(
             warn(message)
     return Analysis(
         case=case, model=model, modal=modal, static=static, harmonic=harmonic,
-        closed_forms=forms, timings=stages.times, warnings=(*prepared.warnings, *response),
+        closed_forms=forms, transient=transient, timings=stages.times,
+        warnings=(*prepared.warnings, *response),
     )  # fmt: skip
 
 

@@ -281,3 +281,60 @@ def model_size_estimate(case, extent: MeshExtent) -> tuple[float, float]:
     facts = ELEMENTS[case.mesh.element]
     dofs = facts.dofs_per_node * extent.nodes
     return dofs, facts.nnz_per_dof * dofs
+
+
+#: transient costs: modal superposition per step and mode, Newmark per step and DOF
+TRANSIENT_MODAL_SECONDS_PER_STEP_MODE = 5e-8
+TRANSIENT_FULL_SECONDS_PER_STEP_DOF = 2e-7
+MAX_TRANSIENT_SECONDS = 3600.0
+
+
+@dataclass(frozen=True)
+class TransientCost:
+    """The transient analysis' record and its estimated cost (at least: the integration
+    step, set by the first mode, is at most the record's own)."""
+
+    record: object  # fem.transient.records.Record, read and checked
+    steps: float  # integration steps, at least
+    seconds: float
+
+    def describe(self) -> str:
+        r = self.record
+        return (
+            f"record of {r.accel.size} samples at {1 / r.time_step:g} Hz ({r.duration:g} s), "
+            f"at least {self.steps:.3g} steps, {_duration(self.seconds)} at least"
+        )
+
+
+def check_transient_cost(case, n_dofs: float, force: bool = False) -> TransientCost | None:
+    """The transient section's record, read and checked before any solve (a bad record is
+    a RecordError naming the file), and its cost; CaseError naming transient.method when
+    the full method would take longer than :data:`MAX_TRANSIENT_SECONDS` (unless
+    ``force``). None without a transient section."""
+    spec = case.transient
+    if spec is None:
+        return None
+    if case.harmonic is None:
+        raise CaseError(
+            "transient",
+            "needs a harmonic section: the jerk estimate divides the rotation rate by the "
+            "calibration's S_j and uses the harmonic damping; add harmonic: {range: [0 Hz, "
+            "300 Hz], damping: {ratio: 0.02}}.",
+        )
+    from fem.transient.analysis import case_record_path
+    from fem.transient.records import read_record
+
+    record = read_record(case_record_path(case), spec.component)
+    steps = float(record.accel.size)
+    if spec.method == "full":
+        seconds = TRANSIENT_FULL_SECONDS_PER_STEP_DOF * steps * n_dofs
+    else:
+        seconds = TRANSIENT_MODAL_SECONDS_PER_STEP_MODE * steps * case.modal.modes
+    cost = TransientCost(record, steps, seconds)
+    if seconds > MAX_TRANSIENT_SECONDS and not (force or os.environ.get("JERKFEM_FORCE")):
+        raise CaseError(
+            "transient.method",
+            f"the full method on this model ({n_dofs:.3g} DOFs) and record would take "
+            f"{_duration(seconds)} at least; use transient.method: modal, or --force.",
+        )
+    return cost

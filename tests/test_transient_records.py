@@ -104,5 +104,5 @@ def test_scaling_and_band_limited_resampling():
     spectrum = np.abs(np.fft.rfft(fine.accel))
     f = np.fft.rfftfreq(fine.accel.size, fine.time_step)
     assert spectrum[f > 55].max() < 1e-3 * spectrum.max()
-    auto = prepared_record(example_record("knet_akita"), None, 0.0004)
+    auto = prepared_record(read_record(example_record("knet_akita")), 0.0004)
     assert auto.time_step == pytest.approx(0.01 / 25)

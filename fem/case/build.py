@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import math
+from dataclasses import replace
 
 from fem.case.model import (
     DEFAULT_ACCELERATIONS,
@@ -21,6 +22,7 @@ from fem.case.model import (
     SensorSpec,
     StaticSpec,
     Strip,
+    TransientSpec,
 )
 from fem.case.schema import (
     CaseFile,
@@ -29,7 +31,12 @@ from fem.case.schema import (
     MaterialSection,
     MeshSection,
     PointMassSection,
+    SensorSection,
+    TransientSection,
 )
+from fem.constants import RAD_TO_DEG
+from fem.transient.presets import ACCELEROMETER_PRESETS, GYRO_PRESETS
+from fem.units import G_ACCEL
 
 
 def _material(m: MaterialSection) -> Material:
@@ -83,13 +90,45 @@ def _harmonic(m: HarmonicSection | None) -> HarmonicSpec | None:
     )  # fmt: skip
 
 
+def _sensor(m: SensorSection) -> SensorSpec:
+    """The sensor; a chain is its preset with the keys the case gives replacing values."""
+    gyro, acc = m.gyroscope, m.accelerometer
+    given = gyro.model_fields_set
+    preset = GYRO_PRESETS[gyro.preset]
+    gyro_chain = preset.with_values(
+        lsb_per_unit=None if gyro.lsb_per_deg_s is None else gyro.lsb_per_deg_s * RAD_TO_DEG,
+        noise_density=gyro.noise_density, bandwidth_hz=gyro.bandwidth, delay_s=gyro.delay,
+        sampling_rate_hz=gyro.sampling_rate,
+    )  # fmt: skip
+    digital = gyro_chain.lsb_per_unit is not None  # else analog, at gyroscope.sensitivity
+    gyro_chain = replace(
+        gyro_chain,
+        analog_scale=None if digital else gyro.sensitivity,
+        full_scale=gyro.range if "range" in given or preset.full_scale is None
+        else preset.full_scale,
+    )  # fmt: skip
+    accelerometer_chain = ACCELEROMETER_PRESETS[acc.preset].with_values(
+        lsb_per_unit=None if acc.lsb_per_g is None else acc.lsb_per_g / G_ACCEL,
+        full_scale=acc.range, noise_density=acc.noise_density, bandwidth_hz=acc.bandwidth,
+        delay_s=acc.delay, sampling_rate_hz=acc.sampling_rate,
+    )  # fmt: skip
+    return SensorSpec(
+        gyro.sensitivity, gyro.range, gyro.axis, m.band, gyro_chain, accelerometer_chain, m.seed
+    )
+
+
+def _transient(m: TransientSection | None) -> TransientSpec | None:
+    if m is None:
+        return None
+    return TransientSpec(m.record, m.component, m.direction, m.scale_to_pga, m.method)
+
+
 def build_case(m: CaseFile, raw: dict, source: str) -> Case:
     """The :class:`Case` of a validated case file; ``raw`` is kept for echoing."""
     geometry = m.geometry
     c, b = geometry.cantilever, geometry.base
     material = _material(m.material)
     harmonic = _harmonic(m.harmonic)
-    gyro = m.sensor.gyroscope
     calibration_levels = m.calibration.accelerations
     if calibration_levels is None:
         calibration_levels = harmonic.accelerations if harmonic else DEFAULT_ACCELERATIONS
@@ -106,10 +145,11 @@ def build_case(m: CaseFile, raw: dict, source: str) -> Case:
         modal=ModalSpec(m.modal.modes, m.modal.shift),
         static=StaticSpec(m.static.acceleration),
         harmonic=harmonic,
-        sensor=SensorSpec(gyro.sensitivity, gyro.range, gyro.axis, m.sensor.band),
+        sensor=_sensor(m.sensor),
         calibration=CalibrationSpec(m.calibration.frequencies, calibration_levels),
         output=OutputSpec(m.output.vtu, m.output.plots, m.output.render, m.output.render_modes),
         reference=m.reference,
+        transient=_transient(m.transient),
         source=source,
         raw=copy.deepcopy(raw),
     )

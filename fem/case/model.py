@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from fem.references import REFERENCES as REFERENCE_MODULES
+from fem.transient.presets import InstrumentChain
 from fem.units import G_ACCEL
 
 ELEMENTS = ("hex8", "hex8i", "hex20", "beam", "tet10")
@@ -179,12 +180,31 @@ class HarmonicSpec:
 
 @dataclass(frozen=True)
 class SensorSpec:
-    """Gyroscope: sensitivity V/(rad/s), full-scale range rad/s, axis; band (Hz)."""
+    """Gyroscope: sensitivity V/(rad/s), full-scale range rad/s, axis; band (Hz); the
+    gyroscope's and the accelerometer's measurement chains (transient analyses) and the
+    seed of their noise."""
 
     gyro_sensitivity: float
     gyro_range: float
     axis: str
     band_hz: tuple[float, float]
+    gyro_chain: InstrumentChain = InstrumentChain()
+    accelerometer_chain: InstrumentChain = InstrumentChain()
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class TransientSpec:
+    """A ground-motion record under the model: ``record`` as written (a path relative to
+    the case file's folder, or ``obspy-example:NAME``), its trace ``component``, the
+    excitation ``direction`` (None: the harmonic direction), ``scale_to_pga`` (m/s^2, None:
+    as recorded) and ``method`` (modal | full)."""
+
+    record: str
+    component: str | None
+    direction: str | None
+    scale_to_pga: float | None
+    method: str
 
 
 @dataclass(frozen=True)
@@ -228,6 +248,7 @@ class Case:
     calibration: CalibrationSpec
     output: OutputSpec
     reference: str | None = None
+    transient: TransientSpec | None = None
     source: str = field(default="<dict>", compare=False)
     raw: dict = field(default_factory=dict, compare=False, repr=False)
 

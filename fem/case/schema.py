@@ -52,7 +52,9 @@ from fem.case.model import (
 )
 from fem.case.overrides import join, steps_of
 from fem.errors import CaseError
-from fem.units import shown
+from fem.transient.examples import EXAMPLE_PREFIX, EXAMPLES
+from fem.transient.presets import ACCELEROMETER_PRESETS, GYRO_PRESETS
+from fem.units import shown, ureg
 
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,99}")
 _MODE_REF = re.compile(r"mode_(\d+)")
@@ -435,6 +437,37 @@ class HarmonicSection(Section):
     probes: Checked(_probes, tuple) = DEFAULT_PROBES
 
 
+def _positive_number(value: Any) -> float:
+    return quantity_value(value, "dimensionless", None, "positive")
+
+
+def _seed(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        fail(f"expected a whole number of at least 0 (the noise seed), got {shown(value)}.")
+    return value
+
+
+def _noise_density(si_unit: str, example: str) -> Any:
+    """A noise spectral density (``0.01 (deg/s)/sqrt(Hz)``) in SI units per sqrt(Hz)."""
+
+    def validate(value: Any) -> float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            x = float(value)
+        elif isinstance(value, str):
+            try:
+                q = ureg.Quantity(value.replace("sqrt(Hz)", "Hz**0.5"))
+                x = float(q.to(f"({si_unit})/Hz**0.5").magnitude)
+            except Exception:
+                fail(f"expected a noise density such as {example!r}, got {shown(value)}.")
+        else:
+            fail(f"expected a noise density such as {example!r}, got {shown(value)}.")
+        if not x >= 0 or x == float("inf"):
+            fail(f"must be zero or more, got {shown(value)}.")
+        return x
+
+    return validate
+
+
 class GyroscopeSection(Section):
     where: ClassVar[str] = "sensor.gyroscope"
     sensitivity: Quantity("gyro_sensitivity", "gyro_sensitivity", "positive") = Field(
@@ -444,12 +477,60 @@ class GyroscopeSection(Section):
         "250 deg/s", validate_default=True
     )
     axis: Choice(AXES) = "y"
+    preset: Choice(tuple(GYRO_PRESETS)) = "ideal"
+    lsb_per_deg_s: Checked(_positive_number, float) | None = None
+    noise_density: Checked(_noise_density("rad/s", "0.01 (deg/s)/sqrt(Hz)"), float) | None = None
+    bandwidth: Quantity("frequency", "frequency", "positive") | None = None
+    delay: Quantity("time", None, "non_negative") | None = None
+    sampling_rate: Quantity("frequency", "frequency", "positive") | None = None
+
+
+class AccelerometerSection(Section):
+    where: ClassVar[str] = "sensor.accelerometer"
+    preset: Choice(tuple(ACCELEROMETER_PRESETS)) = "ideal"
+    lsb_per_g: Checked(_positive_number, float) | None = None
+    range: Quantity("acceleration", "acceleration", "positive") | None = None
+    noise_density: Checked(_noise_density("m/s^2", "300 uG/sqrt(Hz)"), float) | None = None
+    bandwidth: Quantity("frequency", "frequency", "positive") | None = None
+    delay: Quantity("time", None, "non_negative") | None = None
+    sampling_rate: Quantity("frequency", "frequency", "positive") | None = None
 
 
 class SensorSection(Section):
     where: ClassVar[str] = "sensor"
     gyroscope: GyroscopeSection = Field(default_factory=GyroscopeSection)
+    accelerometer: AccelerometerSection = Field(default_factory=AccelerometerSection)
     band: FrequencyPair = (0.1, 40.0)
+    seed: Checked(_seed, int) = 0
+
+
+def _record(value: Any) -> str:
+    if not isinstance(value, str) or not value.strip():
+        fail(
+            "expected a record file path (CSV, PEER .AT2 or a format ObsPy reads) or "
+            f"{', '.join(EXAMPLE_PREFIX + n for n in EXAMPLES)}, got {shown(value)}."
+        )
+    if value.startswith(EXAMPLE_PREFIX) and value[len(EXAMPLE_PREFIX) :] not in EXAMPLES:
+        fail(f"no example record {value!r}; the examples are "
+             f"{', '.join(EXAMPLE_PREFIX + n for n in EXAMPLES)}.")  # fmt: skip
+    return value
+
+
+def _component(value: Any) -> str:
+    if isinstance(value, int) and not isinstance(value, bool):
+        return str(value)
+    if not isinstance(value, str) or not value.strip():
+        fail(f"expected a trace (channel) name such as EW or 0, got {shown(value)}.")
+    return value
+
+
+class TransientSection(Section):
+    where: ClassVar[str] = "transient"
+    record: Checked(_record, str)
+    component: Checked(_component, str) | None = None
+    direction: Choice(AXES) | None = None
+    scale_to_pga: Quantity("acceleration", "acceleration", "positive") | None = None
+    method: Choice(METHODS) = "modal"
 
 
 class CalibrationSection(Section):
@@ -489,6 +570,8 @@ class CaseFile(Section):
     output: OutputSection = Field(default_factory=OutputSection)
     reference: Choice(REFERENCES) | None = None
     """The published results the outputs compare with (``paper-l35``); None: no comparison."""
+    transient: TransientSection | None = None
+    """A ground-motion record run after the modal solve (optional)."""
 
 
 TOP_KEYS = tuple(CaseFile.model_fields)

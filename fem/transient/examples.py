@@ -25,3 +25,16 @@ def example_record(name: str) -> Path:
     """The path of one of ObsPy's shipped records (see the module docstring)."""
     package, filename = EXAMPLES[name]
     return Path(str(importlib.resources.files(package) / "data" / filename))
+
+
+EXAMPLE_PREFIX = "obspy-example:"
+"""``transient.record: obspy-example:knet_akita`` names a shipped record."""
+
+
+def record_path(value: str, case_folder: Path) -> Path:
+    """The file a ``transient.record`` value names: an example, or a path (relative to
+    the case file's folder)."""
+    if value.startswith(EXAMPLE_PREFIX):
+        return example_record(value[len(EXAMPLE_PREFIX) :])
+    path = Path(value).expanduser()
+    return path if path.is_absolute() else case_folder / path

@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy import linalg, signal
 
-from fem.solve.linalg import factorize
+from fem.solve.lowrank import factorize_sum, split
 
 
 @dataclass(frozen=True)
@@ -123,15 +123,16 @@ def newmark_response(
     """Readouts of ``M q'' + C q' + K q = load a_g(t)``, C = alpha M + beta K, from rest,
     by Newmark average acceleration with one factorisation of the effective matrix."""
     K = sp.csr_matrix(K)
-    M = sp.csr_matrix(M)
+    S, U, d = split(M)  # M = S + U diag(d) U^T with a distributing point mass
     a0, a1, a2 = 4.0 / dt**2, 2.0 / dt, 4.0 / dt
-    effective = K * (1.0 + a1 * beta) + M * (a0 + a1 * alpha)
-    lu = factorize(effective, symmetric=True, definite=True)
+    m_coef = a0 + a1 * alpha
+    effective = K * (1.0 + a1 * beta) + S * m_coef
+    lu = factorize_sum(effective, U, None if U is None else d * m_coef, definite=True)
     n = K.shape[0]
     q = np.zeros(n)
     v = np.zeros(n)
     # initial acceleration from M a = f a_g(0) (at rest)
-    acc = factorize(M, symmetric=True, definite=True).solve(load * accel[0]) if accel[0] else q
+    acc = factorize_sum(S, U, d, definite=True).solve(load * accel[0]) if accel[0] else q
     R = sp.csr_matrix(readout)
     disp = np.empty((R.shape[0], accel.size))
     vel = np.empty_like(disp)

@@ -303,17 +303,13 @@ def resample_factor(record_step: float, max_step: float) -> int:
 
 
 def prepared_record(
-    path: str | Path,
-    component: str | None,
-    max_step: float,
-    scale_to_pga: float | None = None,
-    factor: int | None = None,
+    record: Record, max_step: float, scale_to_pga: float | None = None, factor: int | None = None
 ) -> Record:
-    """Read, baseline-correct, scale (optional) and resample a record to an integration
-    step of at most ``max_step`` s (or by ``factor`` when given)."""
-    record = baseline_corrected(read_record(path, component))
-    if scale_to_pga is not None:
-        record = scaled_to_pga(record, scale_to_pga)
+    """A record as read, baseline-corrected, resampled to an integration step of at most
+    ``max_step`` s (or by ``factor`` when given) and scaled (optional: the resampled
+    record's peak is the target)."""
+    record = baseline_corrected(record)
     if factor is None:
         factor = resample_factor(record.time_step, max_step)
-    return resampled(record, factor)
+    record = resampled(record, factor)
+    return record if scale_to_pga is None else scaled_to_pga(record, scale_to_pga)
