@@ -32,7 +32,6 @@ sensor:
   seed: 0
 transient:
   record: obspy-example:knet_akita
-  component: EW
   direction: z
   scale_to_pga: 0.5 G
   method: modal

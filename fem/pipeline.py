@@ -34,6 +34,7 @@ from fem.resources import (
     check_sweep_cost,
     check_transient_cost,
     model_size_estimate,
+    read_transient_record,
     rigid_body_modes,
 )
 from fem.sensor import (
@@ -162,6 +163,7 @@ def prepare(
     for message in case_warnings(case):
         _warn(message)
     extent = check_mesh_size(case, force)
+    record = read_transient_record(case)  # a bad record fails before any meshing
     # the sweep's cost, before meshing when it does not need the model's real size (a
     # generated mesh's size is estimated; modal superposition does not depend on it)
     sweep = None
@@ -178,7 +180,7 @@ def prepare(
     shift = None if shift_hz is None else (2 * np.pi * shift_hz) ** 2
     backend = choose_backend("spd" if shift is None else "real_symmetric")
     need = check_factor_memory(model.K, backend, force)
-    transient = check_transient_cost(case, model.n_dofs, force)
+    transient = check_transient_cost(case, record, model.n_dofs, force)
     return Prepared(
         case=case, model=model, mesh_extent=extent, shift=shift, factor_backend=backend,
         factor_bytes=need, sweep=sweep, transient=transient, warnings=tuple(warnings),

@@ -306,11 +306,9 @@ class TransientCost:
         )
 
 
-def check_transient_cost(case, n_dofs: float, force: bool = False) -> TransientCost | None:
-    """The transient section's record, read and checked before any solve (a bad record is
-    a RecordError naming the file), and its cost; CaseError naming transient.method when
-    the full method would take longer than :data:`MAX_TRANSIENT_SECONDS` (unless
-    ``force``). None without a transient section."""
+def read_transient_record(case):
+    """The transient section's record, read and checked before anything else (a bad
+    record is a RecordError naming the file); None without a transient section."""
     spec = case.transient
     if spec is None:
         return None
@@ -324,7 +322,16 @@ def check_transient_cost(case, n_dofs: float, force: bool = False) -> TransientC
     from fem.transient.analysis import case_record_path
     from fem.transient.records import read_record
 
-    record = read_record(case_record_path(case), spec.component)
+    return read_record(case_record_path(case), spec.component)
+
+
+def check_transient_cost(case, record, n_dofs: float, force: bool = False) -> TransientCost | None:
+    """The cost of the transient analysis of ``record`` (read by
+    :func:`read_transient_record`); CaseError naming transient.method when the full
+    method would take longer than :data:`MAX_TRANSIENT_SECONDS` (unless ``force``)."""
+    spec = case.transient
+    if spec is None:
+        return None
     steps = float(record.accel.size)
     if spec.method == "full":
         seconds = TRANSIENT_FULL_SECONDS_PER_STEP_DOF * steps * n_dofs

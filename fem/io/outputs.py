@@ -2,7 +2,8 @@
 
 Files (see README "Outputs"): summary.json, modes.csv, modes.vtu, report.md, report.html,
 mode_1.png ... (renderings of the first modes) and, with a harmonic section, frf.csv,
-probes.csv, calibration.csv, harmonic.vtu and PNG figures.
+probes.csv, calibration.csv, harmonic.vtu and PNG figures; with a transient section,
+transient.csv and transient.png (:mod:`fem.transient.outputs`).
 """
 
 from __future__ import annotations
@@ -113,6 +114,10 @@ def summary(an: Analysis, case_sha256: str) -> dict:
             "max_jerk_at_frequency_hz": c.max_jerk_frequency_hz,
             "n_points": c.n_points,
         }
+    if an.transient is not None:
+        from fem.transient.outputs import transient_summary
+
+        out["transient"] = transient_summary(an.transient)
     return out
 
 
@@ -157,6 +162,11 @@ def write_outputs(
         stages.lap("write modes")
         if an.harmonic is not None:
             _write_harmonic(an, d, stages)
+        if an.transient is not None:
+            from fem.transient.outputs import write_transient
+
+            write_transient(an.transient, d, an.case.output.plots, an.case.sensor.band_hz)
+            stages.lap("write transient")
         write_text_atomic(d / "report.md", markdown_report(an))
         stages.lap("write report.md")
         if renderings is not None:

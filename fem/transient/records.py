@@ -84,19 +84,16 @@ def _fail(path: Path | str, problem: str) -> RecordError:
 
 def read_record(path: str | Path, component: str | None = None) -> Record:
     """The record in ``path`` in m/s^2 (no processing yet); ``component`` picks one trace
-    of a multi-trace file by channel name (K-NET ``EW``, EVT ``0``, ...)."""
+    of a seismic file by channel name (K-NET ``EW``, EVT ``0``, ...); CSV and .AT2 files
+    hold one trace and ignore it."""
     path = Path(path)
     if not path.is_file():
         raise _fail(path, "no such file; give the path of a CSV, PEER .AT2 or seismic file")
     suffix = path.suffix.lower()
     if suffix == ".csv":
         record = _read_csv(path)
-        if component is not None:
-            raise _fail(path, "a CSV file holds one trace; remove transient.component")
     elif suffix == ".at2":
         record = _read_at2(path)
-        if component is not None:
-            raise _fail(path, "a PEER .AT2 file holds one trace; remove transient.component")
     else:
         record = _read_obspy(path, component)
     _check_samples(path, record.accel)
