@@ -253,7 +253,7 @@ def analyse(
             echo(f"  transient: {prepared.transient.describe()}")
         transient = stages.run(
             "transient", case_transient, case, model, modal, harmonic, static_unit,
-            prepared.transient.record,
+            prepared.transient.record, None, force,
         )  # fmt: skip
     forms = stages.run("closed forms", closed_forms.evaluate, case)
     response = response_warnings(case, float(modal.frequencies_hz[0]), static.gyro_rotation)

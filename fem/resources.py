@@ -283,10 +283,11 @@ def model_size_estimate(case, extent: MeshExtent) -> tuple[float, float]:
     return dofs, facts.nnz_per_dof * dofs
 
 
-#: transient costs: modal superposition per step and mode, Newmark per step and DOF
-TRANSIENT_MODAL_SECONDS_PER_STEP_MODE = 5e-8
-TRANSIENT_FULL_SECONDS_PER_STEP_DOF = 2e-7
-MAX_TRANSIENT_SECONDS = 3600.0
+#: transient costs (measured on the L-35, 2 shared cores): modal superposition per step
+#: and mode, Newmark per step and DOF (a solve and two products with the reduced matrices)
+TRANSIENT_MODAL_SECONDS_PER_STEP_MODE = 2e-7
+TRANSIENT_FULL_SECONDS_PER_STEP_DOF = 1.2e-6
+MAX_TRANSIENT_SECONDS = 1800.0
 
 
 @dataclass(frozen=True)
@@ -325,23 +326,33 @@ def read_transient_record(case):
     return read_record(case_record_path(case), spec.component)
 
 
-def check_transient_cost(case, record, n_dofs: float, force: bool = False) -> TransientCost | None:
-    """The cost of the transient analysis of ``record`` (read by
-    :func:`read_transient_record`); CaseError naming transient.method when the full
-    method would take longer than :data:`MAX_TRANSIENT_SECONDS` (unless ``force``)."""
-    spec = case.transient
-    if spec is None:
-        return None
-    steps = float(record.accel.size)
-    if spec.method == "full":
+def check_transient_steps(
+    method: str, steps: float, n_dofs: float, modes: int, force: bool = False, least: str = ""
+) -> float:
+    """The estimated seconds of a transient integration of ``steps`` steps; CaseError
+    naming transient.method when the full method would take longer than
+    :data:`MAX_TRANSIENT_SECONDS` (unless ``force``). ``least`` qualifies the estimate."""
+    if method == "full":
         seconds = TRANSIENT_FULL_SECONDS_PER_STEP_DOF * steps * n_dofs
     else:
-        seconds = TRANSIENT_MODAL_SECONDS_PER_STEP_MODE * steps * case.modal.modes
-    cost = TransientCost(record, steps, seconds)
+        seconds = TRANSIENT_MODAL_SECONDS_PER_STEP_MODE * steps * modes
     if seconds > MAX_TRANSIENT_SECONDS and not (force or os.environ.get("JERKFEM_FORCE")):
         raise CaseError(
             "transient.method",
-            f"the full method on this model ({n_dofs:.3g} DOFs) and record would take "
-            f"{_duration(seconds)} at least; use transient.method: modal, or --force.",
+            f"the full method takes {steps:.3g} steps of a {n_dofs:.3g}-DOF model for this "
+            f"record, {_duration(seconds)}{least}; use transient.method: modal (the same "
+            "answer within 0.5% on the L-35), a shorter record, or --force.",
         )
-    return cost
+    return seconds
+
+
+def check_transient_cost(case, record, n_dofs: float, force: bool = False) -> TransientCost | None:
+    """The cost of the transient analysis of ``record`` (read by
+    :func:`read_transient_record`) before any solve: its steps are at least its samples."""
+    if case.transient is None:
+        return None
+    steps = float(record.accel.size)
+    seconds = check_transient_steps(
+        case.transient.method, steps, n_dofs, case.modal.modes, force, " at least"
+    )
+    return TransientCost(record, steps, seconds)

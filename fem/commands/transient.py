@@ -86,7 +86,9 @@ def transient_rows(case, spec, records, stage: Path, force: bool, sha: str) -> l
     rows, sections = [], []
     for index, (path, record) in enumerate(zip(records, read, strict=True), start=1):
         t = time.perf_counter()
-        tr = case_transient(with_spec, an.model, an.modal, an.harmonic, static_unit, record)
+        tr = case_transient(
+            with_spec, an.model, an.modal, an.harmonic, static_unit, record, None, force
+        )
         echo(f"  record {index} ({path.name}): {time.perf_counter() - t:.2f} s")
         write_csv(stage / f"transient-{index}.csv", transient_columns(tr))
         section = transient_summary(tr)

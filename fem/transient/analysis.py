@@ -33,6 +33,7 @@ import scipy.sparse as sp
 from scipy import signal
 
 from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
+from fem.resources import check_transient_steps
 from fem.solve.harmonic import DampingModel
 from fem.transient.chain import Measured, measure
 from fem.transient.examples import record_path
@@ -110,12 +111,14 @@ def run_transient(
     accelerometer: InstrumentChain,
     seed: int,
     resample_factor: int | None = None,
+    force: bool = False,
 ) -> TransientResult:
     """The transient analysis of one record as read (see the module docstring)."""
     record = prepared_record(
         record, max_step(float(modal.frequencies_hz[0])), scale_to_pga, resample_factor
     )
     dt = record.time_step
+    check_transient_steps(method, record.accel.size, model.n_dofs, modal.omega.size, force)
     ratios, alpha, beta, note = time_damping(damping, modal.omega)
     R = sp.csr_matrix(gyro_readout)
     response = gyro_response(
@@ -244,11 +247,13 @@ def case_transient(
     static_unit,
     record: Record | str | Path | None = None,
     resample_factor: int | None = None,
+    force: bool = False,
 ) -> TransientResult:
     """The transient analysis ``case.transient`` asks for, after the modal solve and the
     harmonic sweep (its damping and its calibration's S_j). ``record`` is the record as
     read (by :func:`fem.pipeline.prepare`) or a file replacing the case's
-    (``jerkfem transient``); ``resample_factor`` overrides the automatic one."""
+    (``jerkfem transient``); ``resample_factor`` overrides the automatic one; ``force``
+    skips the full method's cost guard."""
     from fem.model import AXES
     from fem.solve.static import solve_static
 
@@ -270,5 +275,5 @@ def case_transient(
         scale_to_pga=spec.scale_to_pga, method=spec.method, S_j_deg_s_per_G_s=S_j,
         band_hz=case.sensor.band_hz, gyroscope=case.sensor.gyro_chain,
         accelerometer=case.sensor.accelerometer_chain, seed=case.sensor.seed,
-        resample_factor=resample_factor,
+        resample_factor=resample_factor, force=force,
     )  # fmt: skip
