@@ -11,7 +11,7 @@ Run from the repository root::
    integration alone
    (``fem.transient.integrate.modal_response``), both at the record's 1 ms step and at the
    automatic step (20 steps per period of mode 1). Aim: under 0.2 s at 1 ms.
-2. **full**: the first ``--full-seconds`` of that record at 1 ms (2,000 steps) by Newmark
+2. **full**: ``--full-seconds`` of that record around its peak at 1 ms (2,000 steps) by Newmark
    average acceleration on the reduced model (``newmark_response``: one factorisation,
    one solve per step), with the case's 2 % modal damping as Rayleigh through modes 1-2;
    side by side, CalculiX ``*DYNAMIC`` (direct integration, fixed 1 ms increment) on the
@@ -113,7 +113,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.no_full:
         return 0
     n = int(round(args.full_seconds / record.time_step)) + 1
-    short = dataclasses.replace(record, accel=record.accel[:n])
+    start = max(int(np.argmax(np.abs(record.accel))) - n // 2, 0)  # the strongest motion
+    short = dataclasses.replace(record, accel=record.accel[start : start + n])
     tip = an.model.readouts["tip_uz"]
     from fem.transient.integrate import newmark_response
 

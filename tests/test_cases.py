@@ -35,7 +35,11 @@ RUNS: dict[str, tuple[str, list[str]]] = {
     "l35-gmsh-tet": ("cases/l35-gmsh-tet.yaml", []),
     "l35-beam": ("cases/l35.yaml", ["--set", "mesh.element=beam"]),
     "l35-structural": ("cases/l35.yaml", ["--set", "harmonic.damping={structural: 0.04}"]),
+    "l35-transient": ("cases/l35-transient.yaml", ["--set", "name=L-35"]),
 }
+#: runs compared with another run's baseline (the same design plus a new section: every
+#: number the baseline has must be unchanged)
+BASELINE_OF = {"l35-transient": "l35"}
 STUDIES = {"table1": "cases/table1.yaml"}
 #: the study runs on a 2.5 mm hex20 mesh instead of 1 mm (same designs, same columns)
 STUDY_OVERRIDES = {"mesh": {"element": "hex20", "size": "2.5 mm", "thickness_layers": 1}}
@@ -110,7 +114,8 @@ def test_every_case_file_is_covered():
 def test_case_summary_matches_baseline(name, tmp_path):
     _run_case(name, tmp_path / "out")
     new = dict(_leaves(json.loads((tmp_path / "out" / "summary.json").read_text())))
-    old = dict(_leaves(json.loads((BASELINE / name / "summary.json").read_text())))
+    old = dict(_leaves(json.loads((BASELINE / BASELINE_OF.get(name, name) / "summary.json")
+                                  .read_text())))  # fmt: skip
     missing = [k for k in old if k not in new and not _removed(name, k)]
     assert not missing, f"{name}: keys lost since the baseline: {missing[:10]}"
     changed = [(k, old[k], new[k]) for k in old if k in new and not _removed(name, k)
