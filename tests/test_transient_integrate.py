@@ -71,3 +71,20 @@ def test_newmark_agrees_with_modal_on_two_dofs():
     assert np.max(np.abs(full.displacement - modal.displacement)) < 2e-3 * scale
     vscale = np.max(np.abs(modal.velocity))
     assert np.max(np.abs(full.velocity - modal.velocity)) < 5e-3 * vscale
+
+
+def test_time_domain_damping_equivalents():
+    from fem.solve.harmonic import DampingModel
+    from fem.transient.analysis import time_damping
+
+    omega = 2 * np.pi * np.array([138.0, 1275.0, 1893.0])
+    ratios, alpha, beta, note = time_damping(DampingModel("structural", structural=0.04), omega)
+    np.testing.assert_allclose(ratios, 0.02)
+    # the full method's Rayleigh damping has the same ratio at modes 1 and 2
+    rayleigh = alpha / (2 * omega[:2]) + beta * omega[:2] / 2
+    np.testing.assert_allclose(rayleigh, 0.02, rtol=1e-12)
+    assert "no time-domain form" in note and "eta/2 = 0.02" in note
+    given = DampingModel("rayleigh", alpha=3.0, beta=1e-6)
+    ratios, alpha, beta, note = time_damping(given, omega)
+    assert (alpha, beta) == (3.0, 1e-6) and "as given" in note
+    np.testing.assert_allclose(ratios, 3.0 / (2 * omega) + 1e-6 * omega / 2)
