@@ -28,10 +28,13 @@ from fem.errors import ModelError
 from fem.model import AXES, Model
 from fem.resources import (
     SweepCost,
+    TransientCost,
     check_factor_memory,
     check_mesh_size,
     check_sweep_cost,
+    check_transient_cost,
     model_size_estimate,
+    read_transient_record,
     rigid_body_modes,
 )
 from fem.sensor import (
@@ -48,6 +51,7 @@ from fem.solve.krylov import krylov_solve
 from fem.solve.linalg import Factorization, choose_backend, factorize
 from fem.solve.modal import ModalResult, factor_shifted, solve_modal
 from fem.solve.static import solve_static, solve_static_shifted
+from fem.transient.analysis import TransientResult, case_transient
 
 if TYPE_CHECKING:
     from fem.case import Case
@@ -109,6 +113,7 @@ class Prepared:
     factor_backend: str
     factor_bytes: float  # estimated memory of the first factorization
     sweep: SweepCost | None  # the harmonic sweep's estimated cost (None: no sweep)
+    transient: TransientCost | None = None  # the record, read, and its cost (None: none)
     warnings: tuple[str, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
 
@@ -123,6 +128,7 @@ class Analysis:
     static: StaticResult
     harmonic: HarmonicResult | None
     closed_forms: ClosedForms
+    transient: TransientResult | None = None
     timings: dict[str, float] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
 
@@ -158,6 +164,7 @@ def prepare(
     for message in case_warnings(case):
         _warn(message)
     extent = check_mesh_size(case, force)
+    record = read_transient_record(case)  # a bad record fails before any meshing
     # the sweep's cost, before meshing when it does not need the model's real size (a
     # generated mesh's size is estimated; modal superposition does not depend on it)
     sweep = None
@@ -174,9 +181,11 @@ def prepare(
     shift = None if shift_hz is None else (2 * np.pi * shift_hz) ** 2
     backend = choose_backend("spd" if shift is None else "real_symmetric")
     need = check_factor_memory(model.K, backend, force)
+    transient = check_transient_cost(case, record, model.n_dofs, force)
     return Prepared(
         case=case, model=model, mesh_extent=extent, shift=shift, factor_backend=backend,
-        factor_bytes=need, sweep=sweep, warnings=tuple(warnings), timings=stages.times,
+        factor_bytes=need, sweep=sweep, transient=transient, warnings=tuple(warnings),
+        timings=stages.times,
     )  # fmt: skip
 
 
@@ -239,6 +248,14 @@ def analyse(
             "harmonic sweep", harmonic_sweep, case, model, modal, load_unit, static_unit,
             progress, factorization=(lu_shift, sigma),
         )  # fmt: skip
+    transient = None
+    if prepared.transient is not None:
+        if echo is not None:
+            echo(f"  transient: {prepared.transient.describe()}")
+        transient = stages.run(
+            "transient", case_transient, case, model, modal, harmonic, static_unit,
+            prepared.transient.record, None, force,
+        )  # fmt: skip
     forms = stages.run("closed forms", closed_forms.evaluate, case)
     response = response_warnings(case, float(modal.frequencies_hz[0]), static.gyro_rotation)
     for message in response:
@@ -246,7 +263,8 @@ def analyse(
             warn(message)
     return Analysis(
         case=case, model=model, modal=modal, static=static, harmonic=harmonic,
-        closed_forms=forms, timings=stages.times, warnings=(*prepared.warnings, *response),
+        closed_forms=forms, transient=transient, timings=stages.times,
+        warnings=(*prepared.warnings, *response),
     )  # fmt: skip
 
 

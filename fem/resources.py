@@ -298,3 +298,78 @@ def model_size_estimate(case, extent: MeshExtent) -> tuple[float, float]:
     facts = ELEMENTS[case.mesh.element]
     dofs = facts.dofs_per_node * extent.nodes
     return dofs, facts.nnz_per_dof * dofs
+
+
+#: transient costs (measured on the L-35, 2 shared cores): modal superposition per step
+#: and mode, Newmark per step and DOF (a solve and two products with the reduced matrices)
+TRANSIENT_MODAL_SECONDS_PER_STEP_MODE = 2e-7
+TRANSIENT_FULL_SECONDS_PER_STEP_DOF = 1.2e-6
+MAX_TRANSIENT_SECONDS = 1800.0
+
+
+@dataclass(frozen=True)
+class TransientCost:
+    """The transient analysis' record and its estimated cost (at least: the integration
+    step, set by the first mode, is at most the record's own)."""
+
+    record: object  # fem.transient.records.Record, read and checked
+    steps: float  # integration steps, at least
+    seconds: float
+
+    def describe(self) -> str:
+        r = self.record
+        return (
+            f"record of {r.accel.size} samples at {1 / r.time_step:g} Hz ({r.duration:g} s), "
+            f"at least {self.steps:.3g} steps, {_duration(self.seconds)} at least"
+        )
+
+
+def read_transient_record(case):
+    """The transient section's record, read and checked before anything else (a bad
+    record is a RecordError naming the file); None without a transient section."""
+    spec = case.transient
+    if spec is None:
+        return None
+    if case.harmonic is None:
+        raise CaseError(
+            "transient",
+            "needs a harmonic section: the jerk estimate divides the rotation rate by the "
+            "calibration's S_j and uses the harmonic damping; add harmonic: {range: [0 Hz, "
+            "300 Hz], damping: {ratio: 0.02}}.",
+        )
+    from fem.transient.analysis import case_record_path
+    from fem.transient.records import read_record
+
+    return read_record(case_record_path(case), spec.component)
+
+
+def check_transient_steps(
+    method: str, steps: float, n_dofs: float, modes: int, force: bool = False, least: str = ""
+) -> float:
+    """The estimated seconds of a transient integration of ``steps`` steps; CaseError
+    naming transient.method when the full method would take longer than
+    :data:`MAX_TRANSIENT_SECONDS` (unless ``force``). ``least`` qualifies the estimate."""
+    if method == "full":
+        seconds = TRANSIENT_FULL_SECONDS_PER_STEP_DOF * steps * n_dofs
+    else:
+        seconds = TRANSIENT_MODAL_SECONDS_PER_STEP_MODE * steps * modes
+    if seconds > MAX_TRANSIENT_SECONDS and not (force or os.environ.get("JERKFEM_FORCE")):
+        raise CaseError(
+            "transient.method",
+            f"the full method takes {steps:.3g} steps of a {n_dofs:.3g}-DOF model for this "
+            f"record, {_duration(seconds)}{least}; use transient.method: modal (the same "
+            "answer within 0.5% on the L-35), a shorter record, or --force.",
+        )
+    return seconds
+
+
+def check_transient_cost(case, record, n_dofs: float, force: bool = False) -> TransientCost | None:
+    """The cost of the transient analysis of ``record`` (read by
+    :func:`read_transient_record`) before any solve: its steps are at least its samples."""
+    if case.transient is None:
+        return None
+    steps = float(record.accel.size)
+    seconds = check_transient_steps(
+        case.transient.method, steps, n_dofs, case.modal.modes, force, " at least"
+    )
+    return TransientCost(record, steps, seconds)
