@@ -52,16 +52,14 @@ def test_transient_command_one_row_per_record(tmp_path, capsys):
 
 
 def test_a_bad_record_is_one_sentence_and_nothing_is_written(tmp_path, capsys):
-    out = tmp_path / "t"
-    out.mkdir()
-    (out / "keep.txt").write_text("mine")
+    out = tmp_path / "t"  # a new directory: a failed run must not create it
     bad = tmp_path / "bad.csv"
     bad.write_text("time_s,accel_furlong\n0,1\n0.01,2\n")
     args = ["transient", "cases/l35-transient.yaml", str(bad), *COARSE, "--out", str(out)]
     assert main(args) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert err.startswith(f"error: record {bad}:") and "accel_g" in err
-    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv"]
     run = ["run", "cases/l35-transient.yaml", "--set", f"transient.record={bad}", *COARSE]
     assert main([*run, "--out", str(out)]) == 2
-    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv"]
