@@ -51,10 +51,10 @@ from fem.solve.krylov import krylov_solve
 from fem.solve.linalg import Factorization, choose_backend, factorize
 from fem.solve.modal import ModalResult, factor_shifted, solve_modal
 from fem.solve.static import solve_static, solve_static_shifted
-from fem.transient.analysis import TransientResult, case_transient
 
 if TYPE_CHECKING:
     from fem.case import Case
+    from fem.transient.analysis import TransientResult
 
 
 Echo = Callable[[str], None]
@@ -252,6 +252,8 @@ def analyse(
     if prepared.transient is not None:
         if echo is not None:
             echo(f"  transient: {prepared.transient.describe()}")
+        from fem.transient.analysis import case_transient  # scipy.signal: 0.5 s to import
+
         transient = stages.run(
             "transient", case_transient, case, model, modal, harmonic, static_unit,
             prepared.transient.record, None, force,
