@@ -73,8 +73,8 @@ def transient_rows(case, spec, records, stage: Path, force: bool, sha: str) -> l
 
     read = [read_record(path, spec.component) for path in records]
     base = dataclasses.replace(case, transient=None)  # the modal solve and sweep, once
-    an = analyse(base, echo=echo, force=force, warn=lambda m: echo(f"warning: {m}"))
-    if an.harmonic is None:
+    analysis = analyse(base, echo=echo, force=force, warn=lambda m: echo(f"warning: {m}"))
+    if analysis.harmonic is None:
         from fem.errors import CaseError
 
         raise CaseError(
@@ -82,13 +82,20 @@ def transient_rows(case, spec, records, stage: Path, force: bool, sha: str) -> l
             "jerkfem transient needs a harmonic section: the jerk estimate divides by the "
             "calibration's S_j; add harmonic: {range: [0 Hz, 300 Hz], damping: {ratio: 0.02}}.",
         )
-    static_unit = an.static.q / an.static.accel
+    static_unit = analysis.static.q / analysis.static.accel
     with_spec = dataclasses.replace(case, transient=spec)
     rows, sections = [], []
     for index, (path, record) in enumerate(zip(records, read, strict=True), start=1):
         t = time.perf_counter()
         tr = case_transient(
-            with_spec, an.model, an.modal, an.harmonic, static_unit, record, None, force
+            with_spec,
+            analysis.model,
+            analysis.modal,
+            analysis.harmonic,
+            static_unit,
+            record,
+            None,
+            force,
         )
         echo(f"  record {index} ({path.name}): {time.perf_counter() - t:.2f} s")
         write_csv(stage / f"transient-{index}.csv", transient_columns(tr))

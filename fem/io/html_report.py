@@ -191,8 +191,10 @@ def _model_section(analysis: Analysis) -> list[str]:
     return out
 
 
-def _modes_section(an: Analysis, directory: Path, thumbnails: Mapping[str, Path]) -> list[str]:
-    header, rows = report.mode_rows(an)
+def _modes_section(
+    analysis: Analysis, directory: Path, thumbnails: Mapping[str, Path]
+) -> list[str]:
+    header, rows = report.mode_rows(analysis)
     thumbs, figures = [], []
     for row in rows:
         k = int(row[0])
@@ -227,14 +229,14 @@ def html_report(
     already (:func:`fem.render.thumbnail_png`, THUMBNAIL_WIDTH wide); the others are
     made here. ``case_sha256`` (the case's hash, as in summary.json) is shown in the
     header."""
-    an, d = analysis, Path(directory)
-    case = an.case
+    analysis, d = analysis, Path(directory)
+    case = analysis.case
     paper = reference_of(case)
-    results = report.paper_results(an)
+    results = report.paper_results(analysis)
     title = f"jerkfem report: {case.name}"
     sections = dict(SECTIONS)
     present = {"model", "modes", "closed-form", "static"}
-    if an.harmonic is not None:
+    if analysis.harmonic is not None:
         present |= {"harmonic", "table3", "calibration"}
     if paper is not None:
         sections[PAPER_SECTION[0]] = PAPER_SECTION[1]
@@ -255,8 +257,8 @@ def html_report(
         body.append(f'<h2 id="{anchor}">{html.escape(sections[anchor])}</h2>')
         body.extend(parts)
 
-    section("model", _model_section(an))
-    section("modes", _modes_section(an, d, thumbnails or {}))
+    section("model", _model_section(analysis))
+    section("modes", _modes_section(analysis, d, thumbnails or {}))
     formulas = (
         "the paper's Eq. 26 and exact Euler–Bernoulli solutions with the point mass"
         if paper is not None
@@ -267,18 +269,18 @@ def html_report(
         "closed-form",
         [
             f"<p>The first natural frequency against the beam formulas ({formulas}).</p>",
-            _table(*report.frequency_rows(an)),
+            _table(*report.frequency_rows(analysis)),
         ],
     )
-    section("static", [_table(*report.static_rows(an))])
-    h = an.harmonic
+    section("static", [_table(*report.static_rows(analysis))])
+    h = analysis.harmonic
     if h is not None:
         figure_of = " (paper Figure 12)" if paper is not None else ""
         levels_of = " (paper Fig. 11)" if paper is not None else ""
         section(
             "harmonic",
             [
-                f"<p>{html.escape(report.harmonic_sentence(an))}</p>",
+                f"<p>{html.escape(report.harmonic_sentence(analysis))}</p>",
                 _figure(d / "bode.png", f"Bode diagrams of S_a and S_j{figure_of}"),
                 _figure(
                     d / "levels.png",
@@ -287,7 +289,7 @@ def html_report(
             ],
         )
         layout = ["<p>In the layout of the paper's Table 3.</p>"] if paper is not None else []
-        section("table3", [*layout, _table(*report.probe_rows(an))])
+        section("table3", [*layout, _table(*report.probe_rows(analysis))])
         cal = h.calibration
         fit = [
             ["slope (mV/(G/s))", cal.slope_mV_per_G_s],
@@ -306,16 +308,16 @@ def html_report(
             _table(["fit", "value"], fit),
         ]
         if results is None:  # with the paper's results, it stands beside them
-            calibration_parts.append(_table(*report.sensitivity_rows(an)))
+            calibration_parts.append(_table(*report.sensitivity_rows(analysis)))
         section("calibration", calibration_parts)
     if paper is not None:
-        paper_parts = [f"<p>{html.escape(report.reference_sentence(an, paper))}</p>"]
+        paper_parts = [f"<p>{html.escape(report.reference_sentence(analysis, paper))}</p>"]
         if results is not None:
-            paper_parts.append(_table(*_paper_rows(an, results)))
+            paper_parts.append(_table(*_paper_rows(analysis, results)))
         if results is not None and h is not None:
             paper_parts += [
-                _table(*report.sensitivity_rows(an)),
-                f"<p>{html.escape(report.sj_note(an, paper))}</p>",
+                _table(*report.sensitivity_rows(analysis)),
+                f"<p>{html.escape(report.sj_note(analysis, paper))}</p>",
             ]
         section("paper", paper_parts)
     return (

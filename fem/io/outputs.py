@@ -31,9 +31,9 @@ from fem.sensor import G_ACCEL
 THUMBNAILS = ".jerkfem-thumbnails"
 
 
-def summary(an: Analysis, case_sha256: str) -> dict:
+def summary(analysis: Analysis, case_sha256: str) -> dict:
     """The machine-readable results (keys are a contract; see README)."""
-    m, modal, case = an.model, an.modal, an.case
+    m, modal, case = analysis.model, analysis.modal, analysis.case
     out: dict = {
         "jerkfem_version": __version__,
         "case": {"name": case.name, "source": str(case.source), "sha256": case_sha256},
@@ -57,12 +57,12 @@ def summary(an: Analysis, case_sha256: str) -> dict:
             "max_relative_residual": float(modal.residuals.max()),
         },
         "static_1g": {
-            "tip_deflection_mm": an.static.tip_deflection * 1e3,
-            "gyro_rotation_rad": an.static.gyro_rotation,
-            "gyro_rotation_deg": an.static.gyro_rotation * RAD_TO_DEG,
+            "tip_deflection_mm": analysis.static.tip_deflection * 1e3,
+            "gyro_rotation_rad": analysis.static.gyro_rotation,
+            "gyro_rotation_deg": analysis.static.gyro_rotation * RAD_TO_DEG,
         },
-        "references": an.closed_forms.as_summary(),
-        "warnings": list(an.warnings),
+        "references": analysis.closed_forms.as_summary(),
+        "warnings": list(analysis.warnings),
     }
     paper = reference_of(case)
     if paper is not None:  # only a case that asks for the paper's numbers gets them
@@ -73,7 +73,7 @@ def summary(an: Analysis, case_sha256: str) -> dict:
             "coupling": m.point_mass.coupling,
             "coupled_nodes": int(m.point_mass.coupled_nodes.size),
         }
-    h = an.harmonic
+    h = analysis.harmonic
     if h is not None:
         out["harmonic"] = {
             "method": h.method,
@@ -103,7 +103,7 @@ def summary(an: Analysis, case_sha256: str) -> dict:
             "S_j_band_min_deg_s_per_G_s": b.minimum,
             "S_j_band_max_deg_s_per_G_s": b.maximum,
             "S_j_band_variation_pct": b.variation_pct,
-            "S_j_static_deg_s_per_G_s": an.static.gyro_rotation * RAD_TO_DEG,
+            "S_j_static_deg_s_per_G_s": analysis.static.gyro_rotation * RAD_TO_DEG,
         }
         c = h.calibration
         out["calibration"] = {
@@ -117,15 +117,15 @@ def summary(an: Analysis, case_sha256: str) -> dict:
             "max_jerk_at_frequency_hz": c.max_jerk_frequency_hz,
             "n_points": c.n_points,
         }
-    if an.transient is not None:
+    if analysis.transient is not None:
         from fem.transient.outputs import transient_summary
 
-        out["transient"] = transient_summary(an.transient)
+        out["transient"] = transient_summary(analysis.transient)
     return out
 
 
 def write_outputs(
-    an: Analysis,
+    analysis: Analysis,
     directory: Path,
     case_sha256: str,
     echo=None,
@@ -144,20 +144,20 @@ def write_outputs(
     echo = echo or (lambda s: None)
     d = Path(directory)
     stages = _Clock()
-    data = summary(an, case_sha256)
-    modal = an.modal
+    data = summary(analysis, case_sha256)
+    modal = analysis.modal
     k = modal.frequencies_hz.size
     scratch = d / THUMBNAILS
     with contextlib.ExitStack() as stack:
         if renderings is None:
-            renderings = ModeRenderings.start(an.case, echo)
+            renderings = ModeRenderings.start(analysis.case, echo)
             if renderings is not None:
                 stack.enter_context(renderings)
-        fields = mode_fields(an.model, modal)
+        fields = mode_fields(analysis.model, modal)
         if renderings is not None:
             scratch.mkdir()
             stack.callback(shutil.rmtree, scratch, ignore_errors=True)
-            renderings.submit(an.model, modal, d, scratch, fields)
+            renderings.submit(analysis.model, modal, d, scratch, fields)
         cols = {"mode": np.arange(1, k + 1), "frequency_hz": modal.frequencies_hz}
         for i, ax in enumerate("xyz"):
             cols[f"participation_{ax}_sqrt_kg"] = modal.participation[:, i]
@@ -166,25 +166,27 @@ def write_outputs(
         for i, ax in enumerate("xyz"):
             cols[f"effective_mass_fraction_{ax}"] = modal.effective_mass_fraction[:, i]
         write_csv(d / "modes.csv", cols)
-        if an.case.output.vtu:
-            write_vtu(d / "modes.vtu", an.model.mesh, fields)
+        if analysis.case.output.vtu:
+            write_vtu(d / "modes.vtu", analysis.model.mesh, fields)
         stages.lap("write modes")
-        if an.harmonic is not None:
-            _write_harmonic(an, d, stages)
-        if an.transient is not None:
+        if analysis.harmonic is not None:
+            _write_harmonic(analysis, d, stages)
+        if analysis.transient is not None:
             from fem.transient.outputs import write_transient
 
-            write_transient(an.transient, d, an.case.output.plots, an.case.sensor.band_hz)
+            write_transient(
+                analysis.transient, d, analysis.case.output.plots, analysis.case.sensor.band_hz
+            )
             stages.lap("write transient")
-        write_text(d / "report.md", markdown_report(an))
+        write_text(d / "report.md", markdown_report(analysis))
         stages.lap("write report.md")
         if renderings is not None:
             renderings.collect()
             stages.lap("render wait")
         thumbnails = renderings.thumbnails if renderings is not None else {}
-        write_text(d / "report.html", html_report(an, d, thumbnails, case_sha256))
+        write_text(d / "report.html", html_report(analysis, d, thumbnails, case_sha256))
         stages.lap("write report.html")
-    times = {**(timings or {}), **an.timings, **stages.times}
+    times = {**(timings or {}), **analysis.timings, **stages.times}
     record = {"stages_s": times}
     if renderings is not None and renderings.pool.times:
         record["renderer_s"] = renderings.pool.times  # the worker's own, overlapping
@@ -207,8 +209,8 @@ class _Clock:
         self._t = now
 
 
-def _write_harmonic(an: Analysis, d: Path, stages: _Clock) -> None:
-    h = an.harmonic
+def _write_harmonic(analysis: Analysis, d: Path, stages: _Clock) -> None:
+    h = analysis.harmonic
     s = h.sensitivity
     f = h.freq_hz
     w = 2 * np.pi * f
@@ -252,7 +254,7 @@ def _write_harmonic(an: Analysis, d: Path, stages: _Clock) -> None:
             "fit_voltage_mV": c.slope_mV_per_G_s * c.jerk_G_s + c.intercept_mV,
         },
     )
-    if an.case.output.vtu:
+    if analysis.case.output.vtu:
         fields = {}
         for fp, u in h.probe_fields.items():
             tag = f"u_per_G_{fp:.6g}Hz"
@@ -260,14 +262,14 @@ def _write_harmonic(an: Analysis, d: Path, stages: _Clock) -> None:
             fields[f"{tag}_imag"] = u.imag
             fields[f"{tag}_amplitude"] = np.abs(u)
             fields[f"{tag}_phase_deg"] = np.angle(u, deg=True)
-        write_vtu(d / "harmonic.vtu", an.model.mesh, fields)
+        write_vtu(d / "harmonic.vtu", analysis.model.mesh, fields)
     stages.lap("write harmonic tables")
-    if an.case.output.plots:
+    if analysis.case.output.plots:
         from fem import plot  # matplotlib: imported only by runs that draw
 
         stages.lap("import matplotlib")
-        band = an.case.sensor.band_hz
-        plot.bode(d / "bode.png", h, an.modal.frequencies_hz, band)
+        band = analysis.case.sensor.band_hz
+        plot.bode(d / "bode.png", h, analysis.modal.frequencies_hz, band)
         plot.levels(d / "levels.png", h)
         plot.calibration(d / "calibration.png", c)
         stages.lap("write figures")

@@ -85,10 +85,10 @@ def fe_columns(case: Case, method: str) -> dict[str, Any]:
 
     c = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, element=method))
     t0 = time.perf_counter()
-    an = analyse(c)
-    f1 = float(an.modal.frequencies_hz[0])
+    analysis = analyse(c)
+    f1 = float(analysis.modal.frequencies_hz[0])
     out: dict[str, Any] = {f"f1_hz_{method}": f1}
-    h = an.harmonic
+    h = analysis.harmonic
     if h is not None:
         gyro_mV = case.sensor.gyro_sensitivity / RAD_TO_DEG * 1e3
         out[f"S_j_band_mean_deg_s_per_G_s_{method}"] = float(h.band.mean)
@@ -97,7 +97,7 @@ def fe_columns(case: Case, method: str) -> dict[str, Any]:
     ratio, ok = _criterion(f1, case.sensor.band_hz[1])
     out[f"f1_over_band_top_{method}"] = ratio
     out[f"meets_criterion_{method}"] = ok
-    out[f"n_dofs_{method}"] = int(an.model.n_dofs)
+    out[f"n_dofs_{method}"] = int(analysis.model.n_dofs)
     out[f"time_s_{method}"] = time.perf_counter() - t0
     return out
 
