@@ -194,8 +194,23 @@ OFF
 import fem.units
 print(time.perf_counter() - t0)
 """
+_POOL = """
+import time
+from fem.io.render_pool import RenderPool, _ready
+OFF
+pool = RenderPool()
+pool._executor.submit(_ready).result()
+t0 = time.perf_counter()
+pool.close()
+print(time.perf_counter() - t0)
+"""
 #: name -> (snippet, code that keeps the optimisation on, code that switches it off)
 OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
+    "renderer worker ended at once after its results (fem/io/render_pool.py)": (
+        _POOL, "",
+        "RenderPool.close = lambda self, abort=False: "
+        "self._executor.shutdown(wait=True, cancel_futures=True)",
+    ),
     "import pint without its dask import (fem/units.py)": (
         _UNITS, "", "import pint",  # pint first: fem.units then skips its guard
     ),

@@ -182,12 +182,18 @@ class RenderPool:
         return reply["results"]
 
     def close(self, abort: bool = False) -> None:
-        """End the worker: at once when ``abort`` (an error, Ctrl-C), else once idle."""
-        if abort:
-            # the executor has no public way to stop a busy worker (Python 3.14 adds
-            # terminate_workers); its process table is the standard library's own
-            for proc in list(getattr(self._executor, "_processes", {}).values()):
-                proc.terminate()
+        """End the worker: at once when ``abort`` (an error, Ctrl-C); else once idle, also
+        at once: its results are collected by then, and an orderly exit would spend
+        0.2-0.4 s tearing VTK down for nothing (``benchmarks/latency.py --optimisations``)."""
+        # the executor has no public way to stop a worker (Python 3.14 adds
+        # terminate_workers); its process table is the standard library's own
+        processes = list((getattr(self._executor, "_processes", None) or {}).values())
+        if not abort:
+            self._executor.shutdown(wait=False, cancel_futures=True)  # no new work
+        for proc in processes:
+            proc.terminate()
+        for proc in processes:
+            proc.join(timeout=10)  # reaped: no process outlives the run
         self._executor.shutdown(wait=True, cancel_futures=True)
 
     def _fail(self, message: str) -> None:
