@@ -36,6 +36,15 @@ def test_run_writes_the_transient_files(tmp_path):
     assert header[:3] == ["time_s", "ground_acceleration_g", "true_jerk_G_s"]
     assert "jerk_estimate_G_s" in header and "accelerometer_jerk_G_s" in header
     assert (out / "transient.png").stat().st_size > 10_000
+    # both reports carry the time-domain section with the summary's numbers
+    report = (out / "report.md").read_text()
+    assert "## Time domain" in report and "AKT013" in report
+    error_pct = summary["jerk_rms_error_pct"]
+    rms = f"| gyroscope jerk: RMS error in the band (%) | {error_pct:.5g} |"
+    assert rms in report
+    page = (out / "report.html").read_text()
+    assert 'id="transient"' in page and "minimum detectable jerk" in page
+    assert page.count("data:image/png;base64") >= 4  # bode, levels, calibration, transient
 
 
 def test_transient_command_one_row_per_record(tmp_path, capsys):

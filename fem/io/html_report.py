@@ -41,6 +41,7 @@ SECTIONS = (
     ("harmonic", "Harmonic response: Bode plots"),
     ("table3", "Probe amplitudes"),
     ("calibration", "Calibration curve and fit"),
+    ("transient", "Time domain: the record, the jerk recovered"),
 )
 
 #: the last section, only for a case that asks for the comparison with the paper
@@ -229,7 +230,7 @@ def html_report(
     already (:func:`fem.render.thumbnail_png`, THUMBNAIL_WIDTH wide); the others are
     made here. ``case_sha256`` (the case's hash, as in summary.json) is shown in the
     header."""
-    analysis, d = analysis, Path(directory)
+    d = Path(directory)
     case = analysis.case
     paper = reference_of(case)
     results = report.paper_results(analysis)
@@ -238,6 +239,8 @@ def html_report(
     present = {"model", "modes", "closed-form", "static"}
     if analysis.harmonic is not None:
         present |= {"harmonic", "table3", "calibration"}
+    if analysis.transient is not None:
+        present.add("transient")
     if paper is not None:
         sections[PAPER_SECTION[0]] = PAPER_SECTION[1]
         present.add(PAPER_SECTION[0])
@@ -310,6 +313,19 @@ def html_report(
         if results is None:  # with the paper's results, it stands beside them
             calibration_parts.append(_table(*report.sensitivity_rows(analysis)))
         section("calibration", calibration_parts)
+    if analysis.transient is not None:
+        section(
+            "transient",
+            [
+                f"<p>{html.escape(report.transient_sentence(analysis))}</p>",
+                _figure(
+                    d / "transient.png",
+                    "Ground acceleration; true jerk with both estimates; their errors; "
+                    "amplitude spectra with the sensor band",
+                ),
+                _table(*report.transient_rows(analysis)),
+            ],
+        )
     if paper is not None:
         paper_parts = [f"<p>{html.escape(report.reference_sentence(analysis, paper))}</p>"]
         if results is not None:

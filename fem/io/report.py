@@ -210,6 +210,47 @@ def reference_sentence(analysis: Analysis, paper: ModuleType) -> str:
     return text
 
 
+def transient_sentence(analysis: Analysis) -> str:
+    """What the time-domain section shows: the record, its processing, the method."""
+    tr = analysis.transient
+    steps = ", ".join(tr.record.processing)
+    return (
+        f"The record {tr.record.source} ({steps}) along {tr.direction}, integrated by the "
+        f"{tr.method} method; {tr.damping_note}. The jerk estimate is the measured "
+        f"angular velocity divided by S_j = {fmt(tr.S_j_deg_s_per_G_s)} (deg/s)/(G/s); "
+        "errors are RMS differences to the true jerk band-passed to sensor.band, in % of "
+        "its RMS."
+    )
+
+
+def transient_rows(analysis: Analysis) -> Rows:
+    """The time-domain metrics, one row each (summary.json ``transient``)."""
+    from fem.transient.outputs import transient_summary  # only runs that have one
+
+    s = transient_summary(analysis.transient)
+    saturated = "no" if not s["saturated"] else f"yes, from {fmt(s['saturated_at_s'])} s"
+    rows = [
+        ["peak ground acceleration (G)", s["peak_ground_acceleration_g"]],
+        ["peak true jerk (G/s)", s["peak_jerk_G_s"]],
+        ["peak angular velocity, ideal gyroscope (deg/s)", s["peak_angular_velocity_deg_s"]],
+        ["peak angular velocity, measured (deg/s)", s["peak_measured_angular_velocity_deg_s"]],
+        ["peak jerk estimate from the gyroscope (G/s)", s["peak_jerk_estimate_G_s"]],
+        ["gyroscope jerk: RMS error in the band (%)", s["jerk_rms_error_pct"]],
+        ["gyroscope jerk: correlation, lag (s)",
+         f"{fmt(s['jerk_correlation'])}, {fmt(s['jerk_lag_s'])}"],
+        ["peak jerk from the differentiated accelerometer (G/s)",
+         s["peak_accelerometer_jerk_G_s"]],
+        ["accelerometer jerk: RMS error in the band (%)", s["accelerometer_jerk_rms_error_pct"]],
+        ["accelerometer jerk: correlation, lag (s)",
+         f"{fmt(s['accelerometer_jerk_correlation'])}, {fmt(s['accelerometer_jerk_lag_s'])}"],
+        ["gyroscope saturated", saturated],
+        ["minimum detectable jerk (G/s)", s["min_detectable_jerk_G_s"]],
+        ["record above the noise floor", "yes" if s["above_noise_floor"] else "no"],
+        ["integration step (s), steps", f"{fmt(s['integration_step_s'])}, {s['steps']}"],
+    ]  # fmt: skip
+    return ["quantity", "value"], rows
+
+
 def markdown_report(analysis: Analysis) -> str:
     """report.md: model, modes, closed forms, statics, harmonic response, sensitivity."""
     case = analysis.case
@@ -254,6 +295,15 @@ def markdown_report(analysis: Analysis) -> str:
         ]
         if paper_results(analysis) is not None:
             out += [sj_note(analysis, paper), ""]
+    if analysis.transient is not None:
+        out += [
+            "## Time domain",
+            "",
+            transient_sentence(analysis),
+            "",
+            _table(*transient_rows(analysis)),
+            "",
+        ]
     return "\n".join(out) + "\n"
 
 
