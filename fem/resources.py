@@ -320,7 +320,8 @@ class TransientCost:
         r = self.record
         return (
             f"record of {r.accel.size} samples at {1 / r.time_step:g} Hz ({r.duration:g} s), "
-            f"at least {self.steps:.3g} steps, {_duration(self.seconds)} at least"
+            f"at least {self.steps:.3g} steps (the step follows mode 1), "
+            f"{_duration(self.seconds)} (a lower bound)"
         )
 
 

@@ -41,4 +41,6 @@ def run(args) -> int:
     )
     if prepared.sweep is not None:
         print(f"harmonic sweep: {prepared.sweep.describe()}.")
+    if prepared.transient is not None:
+        print(f"transient: {prepared.transient.describe()}.")
     return 0
