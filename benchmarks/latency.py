@@ -220,6 +220,12 @@ OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
         "plot._finish_log_axes = lambda fig: None\n"
         "plot._grid = lambda ax: ax.grid(True, which='both', alpha=plot.GRID_ALPHA)",
     ),
+    "one draw per figure, cropped to the tight box (fem/plot.py)": (
+        _FIGURES,
+        "",
+        "plot._save = lambda fig, path: (plot._finish_log_axes(fig), "
+        "fig.savefig(path, bbox_inches='tight'))",
+    ),
     "os._exit after the run, no interpreter teardown (fem/cli.py)": (
         _EXIT, "os._exit(0)", "",
     ),

@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib as mpl
+import matplotlib.image  # noqa: F401  (mpl.image.imsave)
 import numpy as np
 from matplotlib import lines as mlines
 from matplotlib import ticker
@@ -35,9 +36,33 @@ def _figure(figsize: tuple[float, float]) -> Figure:
 
 def _save(fig: Figure, path: Path) -> None:
     """Write ``fig`` as PNG cropped to its tight bounding box (into a staging directory:
-    directly)."""
+    directly).
+
+    The same picture as ``savefig(bbox_inches="tight")`` (to within a pixel of offset),
+    drawn once instead of twice: the figure is drawn, its tight box measured with the
+    same renderer (whose text metrics are cached by then) and the pixels cropped
+    (0.2-0.3 s of the three figures of a run: ``benchmarks/latency.py --optimisations``).
+    """
     _finish_log_axes(fig)
-    fig.savefig(path, bbox_inches="tight")
+    fig.canvas.draw()
+    bbox = fig.get_tightbbox(fig.canvas.get_renderer()).padded(mpl.rcParams["savefig.pad_inches"])
+    image = _crop(np.asarray(fig.canvas.buffer_rgba()), bbox, fig.dpi, fig.get_facecolor())
+    mpl.image.imsave(Path(path), image, format="png", origin="upper", dpi=fig.dpi)
+
+
+def _crop(pixels: np.ndarray, bbox, dpi: float, background) -> np.ndarray:
+    """The part of an RGBA image (row 0 at the top) inside ``bbox`` (inches from the
+    lower left corner); where the box sticks out of the image, ``background``."""
+    height, width = pixels.shape[:2]
+    w, h = int(bbox.width * dpi), int(bbox.height * dpi)
+    left, top = round(bbox.x0 * dpi), height - h - round(bbox.y0 * dpi)  # as savefig
+    out = np.empty((h, w, 4), np.uint8)
+    out[...] = np.round(np.asarray(mpl.colors.to_rgba(background)) * 255).astype(np.uint8)
+    x0, y0 = max(left, 0), max(top, 0)
+    x1, y1 = min(left + w, width), min(top + h, height)
+    if x1 > x0 and y1 > y0:
+        out[y0 - top : y1 - top, x0 - left : x1 - left] = pixels[y0:y1, x0:x1]
+    return out
 
 
 def _grid(ax) -> None:
