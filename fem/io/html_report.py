@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from fem.pipeline import Analysis
 
 
-__all__ = ["html_report", "PAPER_SECTION", "SECTIONS"]
+__all__ = ["html_report", "PAPER_SECTION", "SECTIONS", "TRANSIENT_SECTION"]
 
 #: (anchor, heading) of the sections of a run with a harmonic section, in page order
 #: (without one, the harmonic, probe and calibration sections are left out)
@@ -41,8 +41,10 @@ SECTIONS = (
     ("harmonic", "Harmonic response: Bode plots"),
     ("table3", "Probe amplitudes"),
     ("calibration", "Calibration curve and fit"),
-    ("transient", "Time domain: the record, the jerk recovered"),
 )
+
+#: the section of a case with a transient section, after the calibration
+TRANSIENT_SECTION = ("transient", "Time domain: the record, the jerk recovered")
 
 #: the last section, only for a case that asks for the comparison with the paper
 PAPER_SECTION = ("paper", "Comparison with the paper")
@@ -240,7 +242,8 @@ def html_report(
     if analysis.harmonic is not None:
         present |= {"harmonic", "table3", "calibration"}
     if analysis.transient is not None:
-        present.add("transient")
+        sections[TRANSIENT_SECTION[0]] = TRANSIENT_SECTION[1]
+        present.add(TRANSIENT_SECTION[0])
     if paper is not None:
         sections[PAPER_SECTION[0]] = PAPER_SECTION[1]
         present.add(PAPER_SECTION[0])
