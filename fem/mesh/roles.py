@@ -9,6 +9,7 @@ names no set of the file or catches nothing raises :class:`SelectionError`, a
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -86,14 +87,7 @@ def resolve_roles(
     elif "strip" not in cell_sets:
         base = cell_sets.get("base", np.zeros(0, np.int64))
         cell_sets["strip"] = np.setdiff1d(np.arange(mesh.n_cells, dtype=np.int64), base)
-    return Mesh(
-        points=mesh.points,
-        cells=mesh.cells,
-        cell_type=mesh.cell_type,
-        node_sets=node_sets,
-        cell_sets=cell_sets,
-        cell_ids=mesh.cell_ids,
-    )
+    return dataclasses.replace(mesh, node_sets=node_sets, cell_sets=cell_sets)
 
 
 def _model_size(mesh: Mesh) -> float:

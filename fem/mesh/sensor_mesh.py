@@ -3,6 +3,8 @@ conforming structured grid (see :func:`sensor_mesh`)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from fem.errors import MeshError
@@ -140,10 +142,4 @@ def sensor_mesh(
         "root": root,
     }
     cell_sets = {"strip": strip_cells, "base": base_cells}
-    return Mesh(
-        points=mesh.points,
-        cells=mesh.cells,
-        cell_type=mesh.cell_type,
-        node_sets=node_sets,
-        cell_sets=cell_sets,
-    )
+    return dataclasses.replace(mesh, node_sets=node_sets, cell_sets=cell_sets)
