@@ -54,6 +54,7 @@ from fem.solve.static import solve_static, solve_static_shifted
 
 if TYPE_CHECKING:
     from fem.case import Case
+    from fem.stress import Stresses
     from fem.transient.analysis import TransientResult
 
 
@@ -100,6 +101,7 @@ class HarmonicResult:
     probes: list[dict]
     probe_fields: dict[float, np.ndarray]  # probe frequency -> complex node displacement per G
     calibration: Calibration
+    probe_states: dict[float, np.ndarray] = field(default_factory=dict)  # -> complex q per G
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -131,6 +133,7 @@ class Analysis:
     transient: TransientResult | None = None
     timings: dict[str, float] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    stresses: Stresses | None = None
 
 
 def damping_model(spec) -> DampingModel:
@@ -248,6 +251,9 @@ def analyse(
             "harmonic sweep", harmonic_sweep, case, model, modal, load_unit, static_unit,
             progress, factorization=(lu_shift, sigma),
         )  # fmt: skip
+    from fem.stress import recover_stresses
+
+    stresses = stages.run("stresses", recover_stresses, case, model, static, harmonic)
     transient = None
     if prepared.transient is not None:
         if echo is not None:
@@ -266,7 +272,7 @@ def analyse(
     return Analysis(
         case=case, model=model, modal=modal, static=static, harmonic=harmonic,
         closed_forms=forms, transient=transient, timings=stages.times,
-        warnings=(*prepared.warnings, *response),
+        warnings=(*prepared.warnings, *response), stresses=stresses,
     )  # fmt: skip
 
 
@@ -386,8 +392,10 @@ def harmonic_sweep(
     levels = np.asarray(spec.accelerations, float)
     probe_rows = []
     probe_fields = {}
+    probe_states = {}
     for k, f in enumerate(probes_hz):
         q = probe_full[k]
+        probe_states[f] = q * G_ACCEL
         tip_amp = abs(complex(model.read(names[0], q)))
         theta = complex(model.read(names[1], q))
         omega_amp = 2 * np.pi * f * abs(theta) * RAD_TO_DEG
@@ -407,6 +415,7 @@ def harmonic_sweep(
         method=spec.method, damping=damping, damping_note=note, freq_hz=freqs, levels=levels,
         tip_per_accel=tip_pa, theta_per_accel=theta_pa, sensitivity=sens, bode=bode,
         band=stats, probes=probe_rows, probe_fields=probe_fields, calibration=cal,
+        probe_states=probe_states,
     )  # fmt: skip
 
 

@@ -44,13 +44,15 @@ reference node; ``Model.dofs_per_node`` is 6.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import scipy.sparse as sp
 
 from fem.builders.registry import Division, MeshExtent, register, size_key
 from fem.constraints import Reduction, rigid_link_reduction
 from fem.elements.beam import DOFS_PER_NODE as DOFS
-from fem.elements.beam import assemble_beam, rectangle_section
+from fem.elements.beam import BeamSection, assemble_beam, rectangle_section
 from fem.errors import CaseError, ModelError
 from fem.mesh import Mesh
 from fem.mesh.grid import division_count, edges
@@ -115,6 +117,40 @@ def beam_mesh(case) -> Mesh:
     )
 
 
+class BeamProperties(NamedTuple):
+    """Per-element orientation vectors, E, G, density and sections of a beam mesh (the
+    arguments of :func:`fem.elements.beam.assemble_beam` after the points and cells)."""
+
+    orientation: np.ndarray
+    youngs_modulus: np.ndarray
+    shear_modulus: np.ndarray
+    density: np.ndarray
+    sections: list[BeamSection]
+
+
+def beam_properties(case, mesh: Mesh) -> BeamProperties:
+    """The strip's W x t section and material on the strip cells, the base column's
+    Lb x Wb section and the base material on the ``base`` cells."""
+    strip = case.geometry.cantilever
+    n_cells = mesh.n_cells
+    base_cells = mesh.cell_sets.get("base", np.zeros(0, np.int64))
+    material, base_material = case.material, case.base_material
+    is_base = np.zeros(n_cells, bool)
+    is_base[base_cells] = True
+    E = np.where(is_base, base_material.youngs_modulus, material.youngs_modulus)
+    nu = np.where(is_base, base_material.poisson_ratio, material.poisson_ratio)
+    rho = np.where(is_base, base_material.density, material.density)
+    sections = [rectangle_section(strip.width, strip.thickness, material.poisson_ratio)] * n_cells
+    base = case.geometry.base
+    if base is not None and base_cells.size:
+        # local y' = y, z' = -x
+        base_section = rectangle_section(base.width, base.length, base_material.poisson_ratio)
+        for c in base_cells:
+            sections[c] = base_section
+    orientation = np.tile(STRIP_ORIENTATION, (n_cells, 1))
+    return BeamProperties(orientation, E, E / (2.0 * (1.0 + nu)), rho, sections)
+
+
 def _selector(dof: int, n_full: int, T: sp.csr_matrix) -> sp.csr_matrix:
     return (sp.csr_matrix(([1.0], ([0], [dof])), shape=(1, n_full)) @ T).tocsr()
 
@@ -160,31 +196,15 @@ class BeamBuilder:
         mesh = mesh if mesh is not None else beam_mesh(case)
         strip = case.geometry.cantilever
         n_nodes = mesh.n_nodes
-        n_cells = mesh.n_cells
-        base_cells = mesh.cell_sets.get("base", np.zeros(0, np.int64))
-        material = case.material
-        base_material = case.base_material
-        is_base = np.zeros(n_cells, bool)
-        is_base[base_cells] = True
-        E = np.where(is_base, base_material.youngs_modulus, material.youngs_modulus)
-        nu = np.where(is_base, base_material.poisson_ratio, material.poisson_ratio)
-        rho = np.where(is_base, base_material.density, material.density)
-        strip_section = rectangle_section(strip.width, strip.thickness, material.poisson_ratio)
-        sections = [strip_section] * n_cells
-        orientation = np.tile(STRIP_ORIENTATION, (n_cells, 1))
-        part_masses = {"strip": float(material.density * strip_section.area * strip.length)}
+        props = beam_properties(case, mesh)
+        material, base_material = case.material, case.base_material
+        part_masses = {"strip": float(material.density * props.sections[0].area * strip.length)}
         base = case.geometry.base
-        if base is not None and base_cells.size:
-            # local y' = y, z' = -x
-            base_section = rectangle_section(base.width, base.length, base_material.poisson_ratio)
-            for c in base_cells:
-                sections[c] = base_section
+        if base is not None and "base" in mesh.cell_sets:
             part_masses["base"] = float(
                 base_material.density * base.length * base.width * base.height
             )
-        K, M = assemble_beam(
-            mesh.points, mesh.cells, orientation, E, E / (2.0 * (1.0 + nu)), rho, sections
-        )
+        K, M = assemble_beam(mesh.points, mesh.cells, *props)
 
         links: list[tuple[int, int, np.ndarray]] = []
         root = int(mesh.node_sets["root"][0])

@@ -345,7 +345,7 @@ def _per_element(value, n: int) -> np.ndarray:
     return np.ascontiguousarray(np.broadcast_to(np.asarray(value, float), (n,)))
 
 
-def assemble_beam(
+def element_matrices(
     points: np.ndarray,
     cells: np.ndarray,
     orientation: np.ndarray,
@@ -353,12 +353,9 @@ def assemble_beam(
     shear_modulus,
     density,
     sections: BeamSection | list[BeamSection],
-) -> tuple[sp.csr_matrix, sp.csr_matrix]:
-    """Global K and M (CSR, 6 DOFs a node, node-major) of a mesh of 2-node beams.
-
-    Material values may be scalars or per-element arrays; ``sections`` one BeamSection
-    or one per element; ``orientation`` (3,) or (n_el, 3) (see :func:`local_frames`).
-    """
+) -> tuple[np.ndarray, np.ndarray]:
+    """Global-frame element stiffness and mass matrices (n_el, 12, 12) of a beam mesh
+    (arguments as :func:`assemble_beam`)."""
     points = np.ascontiguousarray(points, float)
     cells = np.ascontiguousarray(cells, np.int64)
     n_el = cells.shape[0]
@@ -378,10 +375,60 @@ def assemble_beam(
         props["area"], props["iy"], props["iz"], props["j"], props["ky"], props["kz"],
         kvals, mvals,
     )  # fmt: skip
+    return kvals.reshape(n_el, 12, 12), mvals.reshape(n_el, 12, 12)
+
+
+def assemble_beam(
+    points: np.ndarray,
+    cells: np.ndarray,
+    orientation: np.ndarray,
+    youngs_modulus,
+    shear_modulus,
+    density,
+    sections: BeamSection | list[BeamSection],
+) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """Global K and M (CSR, 6 DOFs a node, node-major) of a mesh of 2-node beams.
+
+    Material values may be scalars or per-element arrays; ``sections`` one BeamSection
+    or one per element; ``orientation`` (3,) or (n_el, 3) (see :func:`local_frames`).
+    """
+    Ke, Me = element_matrices(
+        points, cells, orientation, youngs_modulus, shear_modulus, density, sections
+    )
     dofs = element_dofs(cells)
     rows = np.repeat(dofs, 12, axis=1).ravel()
     cols = np.tile(dofs, (1, 12)).ravel()
-    n = DOFS_PER_NODE * points.shape[0]
-    K = sp.coo_matrix((kvals, (rows, cols)), shape=(n, n)).tocsr()
-    M = sp.coo_matrix((mvals, (rows, cols)), shape=(n, n)).tocsr()
+    n = DOFS_PER_NODE * np.asarray(points).shape[0]
+    K = sp.coo_matrix((Ke.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+    M = sp.coo_matrix((Me.ravel(), (rows, cols)), shape=(n, n)).tocsr()
     return K, M
+
+
+def section_forces(
+    frames: np.ndarray,
+    Ke: np.ndarray,
+    Me: np.ndarray,
+    ue: np.ndarray,
+    omega: float,
+    accel_dir: np.ndarray,
+) -> np.ndarray:
+    """Section forces (n_el, 2, 6, m) at both ends of every element, in the local frame.
+
+    ``ue`` (n_el, 12, m) are the element DOFs (global frame) of ``m`` fields per unit
+    base acceleration along ``accel_dir`` (3,), harmonic at ``omega`` (0: static). The
+    forces the nodes apply to an element balance its elastic, inertial and base-
+    acceleration loads, f = (K_e - omega^2 M_e) u_e + M_e r; the section force at node
+    0 is -f (its outward normal is -x'), at node 1 +f. Components per end: N, Vy, Vz,
+    T, My, Mz (My = int sigma z' dA, so sigma_x'x' = N/A + My z'/Iy - Mz y'/Iz).
+    """
+    r = np.zeros(12)
+    r[0:3] = r[6:9] = accel_dir
+    f = np.einsum("eij,ejm->eim", Ke - omega**2 * Me, ue) + (Me @ r)[:, :, None]
+    lam = frames  # rows x', y', z'
+    f_local = np.stack(
+        [np.einsum("eij,ejm->eim", lam, f[:, 3 * b : 3 * b + 3]) for b in range(4)], axis=1
+    )  # (n_el, 4 blocks, 3, m)
+    out = np.empty((f.shape[0], 2, 6, f.shape[2]), dtype=f.dtype)
+    out[:, 0, :3], out[:, 0, 3:] = -f_local[:, 0], -f_local[:, 1]
+    out[:, 1, :3], out[:, 1, 3:] = f_local[:, 2], f_local[:, 3]
+    return out

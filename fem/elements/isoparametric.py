@@ -17,6 +17,7 @@ from numba import njit, prange
 
 from fem.elements.kernels import (
     add_isotropic_stiffness,
+    add_isotropic_stress,
     hrz_lump,
     jacobian_inverse,
     physical_gradients,
@@ -85,3 +86,46 @@ def assemble_isoparametric(
                 hrz_lump(ms)
             min_det[e] = dmin
             scatter_element(nodes, ke, ms, indptr, indices, kdata, mdata)
+
+
+@njit(parallel=True, cache=True)
+def sample_stresses(
+    points: np.ndarray,
+    cells: np.ndarray,
+    mat_id: np.ndarray,
+    lam: np.ndarray,
+    mu: np.ndarray,
+    dn: np.ndarray,
+    u: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Stresses of ``m`` displacement fields at the sampling points of every cell.
+
+    ``dn`` (ns, 3, n) are the reference shape derivatives at the ns sampling points,
+    ``u`` (n_nodes, 3, m) the node displacements; ``out`` (n_cells, ns, 6, m) receives
+    sigma = D B u_e in Voigt order (xx, yy, zz, yz, xz, xy).
+    """
+    n = cells.shape[1]
+    m = u.shape[2]
+    for e in prange(cells.shape[0]):
+        nodes = cells[e]
+        xe = np.empty((n, 3))
+        for a in range(n):
+            for i in range(3):
+                xe[a, i] = points[nodes[a], i]
+        grad = np.empty((3, n))
+        jinv = np.empty((3, 3))
+        h = np.empty((3, 3))
+        sample = out[e]
+        mat = mat_id[e]
+        for q in range(dn.shape[0]):
+            jacobian_inverse(dn[q], xe, jinv)
+            physical_gradients(jinv, dn[q], grad, 0)
+            for k in range(m):
+                for i in range(3):
+                    for j in range(3):
+                        s = 0.0
+                        for a in range(n):
+                            s += u[nodes[a], i, k] * grad[j, a]
+                        h[i, j] = s
+                add_isotropic_stress(h, lam[mat], mu[mat], sample, q, k)

@@ -86,6 +86,21 @@ def add_isotropic_stiffness(ke: np.ndarray, grad: np.ndarray, lam: float, mu: fl
 
 
 @njit(cache=True, inline="always")
+def add_isotropic_stress(
+    h: np.ndarray, lam: float, mu: float, out: np.ndarray, q: int, k: int
+) -> None:
+    """``out[q, :, k]`` = Voigt stress (xx, yy, zz, yz, xz, xy) of the displacement
+    gradient ``h[i, j] = d u_i / d x_j``: sigma = lam tr(eps) I + 2 mu eps."""
+    tr = lam * (h[0, 0] + h[1, 1] + h[2, 2])
+    out[q, 0, k] = tr + 2.0 * mu * h[0, 0]
+    out[q, 1, k] = tr + 2.0 * mu * h[1, 1]
+    out[q, 2, k] = tr + 2.0 * mu * h[2, 2]
+    out[q, 3, k] = mu * (h[1, 2] + h[2, 1])
+    out[q, 4, k] = mu * (h[0, 2] + h[2, 0])
+    out[q, 5, k] = mu * (h[0, 1] + h[1, 0])
+
+
+@njit(cache=True, inline="always")
 def symmetrize_upper(ke: np.ndarray) -> None:
     """Copy the node-block upper triangle to the lower one."""
     n = ke.shape[0] // 3

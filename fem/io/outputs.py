@@ -1,7 +1,8 @@
 """Everything a run writes into its results directory, from an ``Analysis``.
 
-Files (see README "Outputs"): summary.json, modes.csv, modes.vtu, report.md, report.html,
-mode_1.png ... (renderings of the first modes) and, with a harmonic section, frf.csv,
+Files (see README "Outputs"): summary.json, modes.csv, modes.vtu, static.vtu,
+stress_along_strip.csv, report.md, report.html, mode_1.png ... (renderings of the first
+modes) and, with a harmonic section, frf.csv,
 probes.csv, calibration.csv, harmonic.vtu and PNG figures; with a transient section,
 transient.csv and transient.png (:mod:`fem.transient.outputs`).
 """
@@ -64,6 +65,15 @@ def summary(analysis: Analysis, case_sha256: str) -> dict:
         "references": analysis.closed_forms.as_summary(),
         "warnings": list(analysis.warnings),
     }
+    stresses = analysis.stresses
+    if stresses is not None:
+        out["static_1g"].update(
+            {
+                "max_von_mises_mpa": stresses.static.max_von_mises_pa * 1e-6,
+                "max_von_mises_location_mm": [v * 1e3 for v in stresses.static.location_m],
+                "max_bending_stress_mpa": stresses.static.max_bending_stress_pa * 1e-6,
+            }
+        )
     paper = reference_of(case)
     if paper is not None:  # only a case that asks for the paper's numbers gets them
         out["paper"] = paper.VALUES.as_dict()
@@ -94,6 +104,10 @@ def summary(analysis: Analysis, case_sha256: str) -> dict:
                 for r in h.probes
             ],
         }
+        if stresses is not None:
+            for row, level in zip(out["harmonic"]["probes"], _probe_level_stresses(h, stresses),
+                                  strict=True):  # fmt: skip
+                row["max_von_mises_mpa"] = level.max_von_mises_pa * 1e-6
         gyro_mV = h.sensitivity.S_j_mV_per_G_s[0] / max(h.sensitivity.S_j_deg_s_per_G_s[0], 1e-300)
         b = h.band
         out["sensitivity"] = {
@@ -122,6 +136,39 @@ def summary(analysis: Analysis, case_sha256: str) -> dict:
 
         out["transient"] = transient_summary(analysis.transient)
     return out
+
+
+def _probe_level_stresses(h, stresses) -> list:
+    """The StressSummary of each row of ``h.probes`` (one row per probe and level)."""
+    by_label = {p.probe: p.per_level for p in stresses.probes}
+    seen: dict[str, int] = {}
+    out = []
+    for row in h.probes:
+        i = seen.get(row["probe"], 0)
+        seen[row["probe"]] = i + 1
+        out.append(by_label[row["probe"]][i])
+    return out
+
+
+def _write_stresses(analysis: Analysis, d: Path) -> None:
+    """stress_along_strip.csv and, with VTU output, static.vtu (see README "Outputs")."""
+    s = analysis.stresses
+    along = s.along_strip
+    write_csv(
+        d / "stress_along_strip.csv",
+        {
+            "x_mm": along.x_m * 1e3,
+            "sigma_xx_mpa": along.sigma_xx_pa * 1e-6,
+            "von_mises_mpa": along.von_mises_pa * 1e-6,
+        },
+    )
+    if analysis.case.output.vtu:
+        fields = {
+            "displacement": analysis.model.node_displacements(analysis.static.q),
+            "stress": s.static_tensor_pa.reshape(-1, 9),
+            "von_mises": s.static_von_mises_pa,
+        }
+        write_vtu(d / "static.vtu", analysis.model.mesh, fields)
 
 
 def write_outputs(
@@ -169,6 +216,9 @@ def write_outputs(
         if analysis.case.output.vtu:
             write_vtu(d / "modes.vtu", analysis.model.mesh, fields)
         stages.lap("write modes")
+        if analysis.stresses is not None:
+            _write_stresses(analysis, d)
+            stages.lap("write stresses")
         if analysis.harmonic is not None:
             _write_harmonic(analysis, d, stages)
         if analysis.transient is not None:
@@ -262,6 +312,9 @@ def _write_harmonic(analysis: Analysis, d: Path, stages: _Clock) -> None:
             fields[f"{tag}_imag"] = u.imag
             fields[f"{tag}_amplitude"] = np.abs(u)
             fields[f"{tag}_phase_deg"] = np.angle(u, deg=True)
+        if analysis.stresses is not None:  # the largest over the phase cycle, Pa per G
+            for fp, vm in analysis.stresses.probe_von_mises_pa_per_g.items():
+                fields[f"von_mises_pa_per_G_{fp:.6g}Hz"] = vm
         write_vtu(d / "harmonic.vtu", analysis.model.mesh, fields)
     stages.lap("write harmonic tables")
     if analysis.case.output.plots:
