@@ -1,0 +1,170 @@
+"""Stress recovery (fem.stress): patch tests, the harmonic phase maximum, beam theory on
+cantilevers (hex20 and the beam model), the pipeline's outputs, CalculiX on the L-35."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+from test_tet10 import distorted as distorted_tet10
+from test_tet10 import kuhn_tet10_box
+
+from fem.case import load_case
+from fem.constants import STANDARD_GRAVITY
+from fem.material import IsotropicMaterial
+from fem.mesh.grid import box_mesh
+from fem.mesh.testing import distort
+from fem.pipeline import analyse
+from fem.stress.measures import von_mises, von_mises_phase_max
+from fem.stress.solid import solid_stress_points
+
+ROOT = Path(__file__).resolve().parents[1]
+SOFT = IsotropicMaterial(70e9, 0.33, 2700.0)
+HARD = IsotropicMaterial(200e9, 0.3, 7800.0)
+GRADIENT = np.array([[1.0, 0.4, -0.3], [0.2, -0.7, 0.5], [0.6, 0.1, 0.9]]) * 1e-4
+
+
+def _voigt(material: IsotropicMaterial, grad: np.ndarray) -> np.ndarray:
+    eps = 0.5 * (grad + grad.T)
+    lam, mu = material.lame
+    s = lam * np.trace(eps) * np.eye(3) + 2 * mu * eps
+    return np.array([s[0, 0], s[1, 1], s[2, 2], s[1, 2], s[0, 2], s[0, 1]])
+
+
+def _patch_mesh(element: str):
+    if element == "tet10":
+        return distorted_tet10(kuhn_tet10_box(2.0, 1.5, 1.0, (3, 3, 2)), 0.08, seed=3)
+    cell = "hex20" if element == "hex20" else "hex8"
+    return distort(box_mesh(2.0, 1.5, 1.0, 3, 3, 3, cell), 0.2, seed=7)
+
+
+@pytest.mark.parametrize("element", ["hex8", "hex8i", "hex20", "tet10"])
+def test_patch_test_uniform_strain_gives_the_exact_stress_at_every_node(element):
+    """A linear displacement field on a distorted mesh of two materials: every node of
+    each material carries that material's D eps exactly (hex8i: its recovered bubbles
+    vanish), and the nodes of the interface x = 1 carry both, unsmeared."""
+    mesh = _patch_mesh(element)
+    centroid_x = mesh.points[mesh.cells[:, :4]].mean(axis=1)[:, 0]
+    material_id = (centroid_x > 1.0).astype(np.int64)
+    u = (mesh.points @ GRADIENT.T + np.array([1e-5, -2e-5, 3e-5]))[:, :, None]
+    points = solid_stress_points(
+        mesh, element, [SOFT, HARD], material_id, u, np.flatnonzero(material_id == 0),
+        np.arange(mesh.n_nodes),
+    )  # fmt: skip
+    soft, hard = _voigt(SOFT, GRADIENT), _voigt(HARD, GRADIENT)
+    got = points.voigt[:, :, 0]
+    scale = np.abs(hard).max()
+    is_soft = np.max(np.abs(got - soft), axis=1) < 1e-9 * scale
+    is_hard = np.max(np.abs(got - hard), axis=1) < 1e-9 * scale
+    assert np.all(is_soft | is_hard)
+    # each node carries the stress of each material it touches, once
+    soft_nodes = np.unique(mesh.cells[material_id == 0])
+    hard_nodes = np.unique(mesh.cells[material_id == 1])
+    assert np.array_equal(np.sort(points.node[is_soft]), soft_nodes)
+    assert np.array_equal(np.sort(points.node[is_hard]), hard_nodes)
+    assert np.intersect1d(soft_nodes, hard_nodes).size > 0
+
+
+def test_phase_maximum_of_von_mises_matches_a_sampled_phase_sweep():
+    rng = np.random.default_rng(5)
+    re, im = rng.normal(size=(50, 6, 1)), rng.normal(size=(50, 6, 1))
+    phi = np.linspace(0.0, np.pi, 7201)
+    swept = von_mises(re * np.cos(phi) - im * np.sin(phi)).max(axis=1)
+    exact = von_mises_phase_max(re, im)[:, 0]
+    assert np.all(exact >= swept - 1e-12) and np.allclose(exact, swept, rtol=1e-6)
+    # a real field (im = 0) gives its own von Mises; uniaxial: the amplitude |sigma|
+    assert np.allclose(von_mises_phase_max(re, 0 * re), von_mises(re))
+    uni = np.zeros((1, 6, 1))
+    uni[0, 0, 0] = 3.0
+    assert np.isclose(von_mises_phase_max(uni, 4.0 * uni / 3.0)[0, 0], 5.0)
+
+
+CANTILEVER = """\
+name: clamped-strip
+geometry:
+  cantilever: {length: 20 mm, width: 4 mm, thickness: 0.5 mm}
+material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
+mesh: {element: hex20, size: 0.5 mm, thickness_layers: 1}
+modal: {modes: 1}
+"""
+
+
+@pytest.fixture(scope="module")
+def clamped_strip(tmp_path_factory):
+    path = tmp_path_factory.mktemp("strip") / "strip.yaml"
+    path.write_text(CANTILEVER)
+    return path
+
+
+@pytest.mark.parametrize("element", ["hex20", "beam"])
+def test_cantilever_under_gravity_has_the_beam_theory_bending_stress(clamped_strip, element):
+    """A strip clamped at x = 0 under its own weight (the 1 G static load): the top face's
+    sigma_xx = 6 M / (b t^2) with M = rho g b t (L - x)^2 / 2, within 2 % from 0.2 L to
+    0.8 L (away from the clamp's corner and from the free end, where M -> 0)."""
+    a = analyse(load_case(clamped_strip, [f"mesh.element={element}"]))
+    length, width, t, rho = 20e-3, 4e-3, 0.5e-3, 7969.0
+    along = a.stresses.along_strip
+    x = along.x_m
+    moment = rho * STANDARD_GRAVITY * width * t * (length - x) ** 2 / 2
+    theory = 6 * moment / (width * t**2)
+    away = (x >= 0.2 * length) & (x <= 0.8 * length)
+    assert away.sum() >= 7
+    error = np.abs(along.sigma_xx_pa[away] / theory[away] - 1)
+    assert error.max() < 0.02, error.max()
+    # sagging under the -z inertial load: the top face is in tension
+    assert np.all(along.sigma_xx_pa[away] > 0)
+    root = 6 * rho * STANDARD_GRAVITY * width * t * length**2 / 2 / (width * t**2)
+    assert a.stresses.static.max_bending_stress_pa == pytest.approx(root, rel=0.05)
+    if element == "beam":  # exact end forces: beam theory to rounding at every node
+        assert np.allclose(along.sigma_xx_pa, theory, rtol=1e-6, atol=1e-9 * root)
+        assert a.stresses.static.max_von_mises_pa == pytest.approx(root, rel=1e-6)
+
+
+def _compare_with_calculix(tmp_path, overrides: list[str]) -> dict:
+    from ccx_static import run_static
+
+    case = load_case(ROOT / "cases" / "l35.yaml", ["harmonic=null", *overrides])
+    a = analyse(case)
+    disp, ccx_voigt = run_static(case, a.model, tmp_path)
+    u = a.model.node_displacements(a.static.q)
+    points = a.model.mesh.points
+    ours = a.stresses.static_von_mises_pa
+    theirs = von_mises(ccx_voigt[:, :, None])[:, 0]
+    away = points[:, 0] >= 2e-3  # 2 mm from the root's singular corner
+    k = int(np.argmax(np.where(away, ours, 0.0)))
+    top = a.model.mesh.node_sets["strip_top"]
+    top = top[points[top, 0] >= 5e-3]
+    return {
+        "u": np.abs(disp - u).max() / np.abs(u).max(),
+        "max_away": ours[k] / theirs[k] - 1,
+        "max_away_is_theirs": abs(theirs[k] / theirs[away].max() - 1),
+        "top_xx": np.abs(a.stresses.static_tensor_pa[top, 0, 0] - ccx_voigt[top, 0]).max()
+        / np.abs(ccx_voigt[top, 0]).max(),
+        "max": a.stresses.static.max_von_mises_pa / theirs.max() - 1,
+    }
+
+
+@pytest.mark.skipif(shutil.which("ccx") is None, reason="CalculiX (ccx) is not installed")
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        pytest.param(["mesh.size=2.5 mm"], id="2.5mm"),
+        pytest.param([], id="1mm", marks=pytest.mark.slow),
+    ],
+)
+def test_l35_static_stresses_match_calculix(tmp_path, overrides):
+    """The L-35 at 1 G against CalculiX C3D20 on the identical mesh and load: the same
+    displacements (to the 5 digits of the .frd file); the largest von Mises stress 2 mm or
+    more from the root within 1 % (and at CalculiX's own maximum there), the top face's
+    sigma_xx from x = 5 mm on within 1 % of its maximum, and the maximum everywhere (at
+    the root, where the two extrapolations differ most) within 3 %."""
+    got = _compare_with_calculix(tmp_path, overrides)
+    assert got["u"] < 1e-4
+    assert abs(got["max_away"]) < 0.01, got
+    assert got["max_away_is_theirs"] < 0.01, got
+    assert got["top_xx"] < 0.01, got
+    assert abs(got["max"]) < 0.03, got
