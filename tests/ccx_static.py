@@ -43,7 +43,10 @@ def write_static_deck(path: Path, case, model) -> None:
     lines.append(f"{ref},{pm.position[0]:.12e},{pm.position[1]:.12e},{pm.position[2]:.12e}")
     lines.append("*ELEMENT,TYPE=C3D20,ELSET=EALL")
     for e, c in enumerate(mesh.cells + 1, start=1):
-        lines += [f"{e}," + ",".join(str(v) for v in c[:15]) + ",", ",".join(str(v) for v in c[15:])]
+        lines += [
+            f"{e}," + ",".join(str(v) for v in c[:15]) + ",",
+            ",".join(str(v) for v in c[15:]),
+        ]
     ne = mesh.n_cells
     lines += ["*ELEMENT,TYPE=DCOUP3D,ELSET=ECOUP", f"{ne + 1},{ref}"]
     lines += ["*NSET,NSET=NFIX"] + _id_lines(mesh.node_sets["fixed"] + 1)

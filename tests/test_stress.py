@@ -168,3 +168,52 @@ def test_l35_static_stresses_match_calculix(tmp_path, overrides):
     assert got["max_away_is_theirs"] < 0.01, got
     assert got["top_xx"] < 0.01, got
     assert abs(got["max"]) < 0.03, got
+
+
+@pytest.mark.parametrize("element", ["hex8i", "beam"])
+def test_run_writes_the_stress_keys_static_vtu_and_the_probe_stresses(tmp_path, element):
+    """summary.json's stress keys agree with static.vtu, stress_along_strip.csv and
+    harmonic.vtu; a 1 Hz probe is quasi-static (its von Mises per G is the static one),
+    levels scale linearly, and harmonic.vtu holds the probes' von Mises per G."""
+    from conftest import SMALL_CASE
+
+    from fem.cli import main
+
+    case = tmp_path / "small.yaml"
+    case.write_text(SMALL_CASE.replace("output: {plots: true}", "output: {plots: false}"))
+    out = tmp_path / "out"
+    assert main(["run", str(case), "--out", str(out), "--set", "output.render=false",
+                 "--set", f"mesh.element={element}"]) == 0  # fmt: skip
+    s = json.loads((out / "summary.json").read_text())
+    static = s["static_1g"]
+    vtu = meshio.read(out / "static.vtu")
+    vm = vtu.point_data["von_mises"]
+    assert vtu.point_data["stress"].shape == (vtu.points.shape[0], 9)
+    assert vtu.point_data["displacement"].shape == (vtu.points.shape[0], 3)
+    tensor = vtu.point_data["stress"].reshape(-1, 3, 3)
+    assert np.allclose(tensor, tensor.transpose(0, 2, 1))
+    assert static["max_von_mises_mpa"] == pytest.approx(vm.max() * 1e-6, rel=1e-12)
+    assert len(static["max_von_mises_location_mm"]) == 3
+    along = np.genfromtxt(out / "stress_along_strip.csv", delimiter=",", names=True)
+    assert along["x_mm"][0] == pytest.approx(0.0) and along["x_mm"][-1] == pytest.approx(20.0)
+    assert static["max_bending_stress_mpa"] == pytest.approx(
+        np.abs(along["sigma_xx_mpa"]).max(), rel=1e-9
+    )
+    rows = s["harmonic"]["probes"]
+    levels = s["harmonic"]["accelerations_g"]
+    assert all("max_von_mises_mpa" in r for r in rows)
+    at_1hz = [r for r in rows if r["frequency_hz"] == 1.0]
+    assert len(at_1hz) == len(levels)
+    for r in at_1hz:  # 1 Hz is quasi-static, and the response is linear in the level
+        per_g = r["max_von_mises_mpa"] / r["acceleration_g"]
+        assert per_g == pytest.approx(static["max_von_mises_mpa"], rel=1e-3)
+    harmonic = meshio.read(out / "harmonic.vtu").point_data
+    resonance = max(rows, key=lambda r: r["max_von_mises_mpa"] / r["acceleration_g"])
+    field = harmonic[f"von_mises_pa_per_G_{resonance['frequency_hz']:.6g}Hz"]
+    assert resonance["max_von_mises_mpa"] == pytest.approx(
+        field.max() * resonance["acceleration_g"] * 1e-6, rel=1e-9
+    )
+    assert (
+        resonance["max_von_mises_mpa"] / resonance["acceleration_g"]
+        > 10 * static["max_von_mises_mpa"]
+    )

@@ -13,9 +13,11 @@ def von_mises_form(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     q(a, b) = [(a0 - a1)(b0 - b1) + (a1 - a2)(b1 - b2) + (a2 - a0)(b2 - b0)] / 2
               + 3 (a3 b3 + a4 b4 + a5 b5).
     """
-    d_a = a[..., [0, 1, 2], :] - a[..., [1, 2, 0], :]
-    d_b = b[..., [0, 1, 2], :] - b[..., [1, 2, 0], :]
-    return 0.5 * (d_a * d_b).sum(axis=-2) + 3.0 * (a[..., 3:, :] * b[..., 3:, :]).sum(axis=-2)
+    form = 3.0 * (a[..., 3, :] * b[..., 3, :] + a[..., 4, :] * b[..., 4, :])
+    form += 3.0 * a[..., 5, :] * b[..., 5, :]
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        form += 0.5 * (a[..., i, :] - a[..., j, :]) * (b[..., i, :] - b[..., j, :])
+    return form
 
 
 def von_mises(s: np.ndarray) -> np.ndarray:

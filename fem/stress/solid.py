@@ -20,6 +20,8 @@ cells of one material.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from fem.assembly import SOLID_ELEMENTS, material_arrays
@@ -41,6 +43,7 @@ def _linear_basis(xi: np.ndarray) -> np.ndarray:
     return np.column_stack([np.ones(xi.shape[0]), xi])
 
 
+@functools.cache
 def sampling_rule(element: str) -> tuple[np.ndarray, np.ndarray]:
     """Sampling points (ns, 3) of ``element`` and its extrapolation matrix (n_nodes, ns)."""
     module = SOLID_ELEMENTS[element]
@@ -99,14 +102,15 @@ def solid_stress_points(
     material at ``top_nodes``."""
     _, extrapolation = sampling_rule(element)
     sampled = sample_point_stresses(mesh, element, materials, material_id, u)
-    at_nodes = np.einsum("aq,eqcm->eacm", extrapolation, sampled)  # (n_cells, n, 6, m)
+    n_cells, ns, _, m = sampled.shape
+    at_nodes = extrapolation @ sampled.reshape(n_cells, ns, 6 * m)  # (n_cells, n, 6 m)
     # one group per distinct (E, nu): the stress is continuous inside a group
     elastic = np.array([(m.youngs_modulus, m.poisson_ratio) for m in materials])
     _, group_of_material = np.unique(elastic, axis=0, return_inverse=True)
     group = group_of_material.ravel()[material_id]
     n = mesh.n_nodes
     keys = (group[:, None] * n + mesh.cells).ravel()
-    unique, voigt = average_by_key(keys, at_nodes.reshape(keys.size, 6, -1))
+    unique, voigt = average_by_key(keys, at_nodes.reshape(keys.size, 6, m))
     node = unique % n
     strip_group = group[strip_cells[0]] if strip_cells.size else 0
     top = np.flatnonzero(np.isin(node, top_nodes) & (unique // n == strip_group))
