@@ -100,11 +100,13 @@ def clamped_strip(tmp_path_factory):
     return path
 
 
-@pytest.mark.parametrize("element", ["hex20", "beam"])
+@pytest.mark.parametrize("element", ["hex20", "hex8i", "beam"])
 def test_cantilever_under_gravity_has_the_beam_theory_bending_stress(clamped_strip, element):
     """A strip clamped at x = 0 under its own weight (the 1 G static load): the top face's
     sigma_xx = 6 M / (b t^2) with M = rho g b t (L - x)^2 / 2, within 2 % from 0.2 L to
-    0.8 L (away from the clamp's corner and from the free end, where M -> 0)."""
+    0.8 L (away from the clamp's corner and from the free end, where M -> 0). hex8i has
+    one element through the thickness: its bending stress is that of the recovered
+    bubble modes (without them the strain would be constant through the thickness)."""
     a = analyse(load_case(clamped_strip, [f"mesh.element={element}"]))
     length, width, t, rho = 20e-3, 4e-3, 0.5e-3, 7969.0
     along = a.stresses.along_strip
