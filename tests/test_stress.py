@@ -194,6 +194,8 @@ def test_run_writes_the_stress_keys_static_vtu_and_the_probe_stresses(tmp_path, 
     assert vtu.point_data["displacement"].shape == (vtu.points.shape[0], 3)
     tensor = vtu.point_data["stress"].reshape(-1, 3, 3)
     assert np.allclose(tensor, tensor.transpose(0, 2, 1))
+    voigt = tensor.reshape(-1, 9)[:, [0, 4, 8, 5, 2, 1], None]  # the tensor's own von Mises
+    assert np.allclose(von_mises(voigt)[:, 0], vm, rtol=1e-9, atol=1e-9 * vm.max())
     assert static["max_von_mises_mpa"] == pytest.approx(vm.max() * 1e-6, rel=1e-12)
     assert len(static["max_von_mises_location_mm"]) == 3
     along = np.genfromtxt(out / "stress_along_strip.csv", delimiter=",", names=True)

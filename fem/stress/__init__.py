@@ -19,6 +19,7 @@ every harmonic probe and level.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,6 +28,10 @@ from fem.material import IsotropicMaterial
 from fem.model import AXES, Model
 from fem.stress.measures import von_mises, von_mises_phase_max
 from fem.stress.points import StressPoints
+
+if TYPE_CHECKING:
+    from fem.case import Case
+    from fem.pipeline import HarmonicResult, StaticResult
 
 __all__ = ["AlongStrip", "ProbeStress", "StressSummary", "Stresses", "recover_stresses"]
 
@@ -109,7 +114,13 @@ def _row_mean(rows: np.ndarray, n_rows: int, values: np.ndarray) -> np.ndarray:
     return np.bincount(rows, weights=values, minlength=n_rows) / np.maximum(counts, 1)
 
 
-def _solid_points(case, model: Model, u: np.ndarray) -> StressPoints:
+def _row_max(rows: np.ndarray, n_rows: int, values: np.ndarray) -> np.ndarray:
+    out = np.zeros(n_rows)
+    np.maximum.at(out, rows, values)
+    return out
+
+
+def _solid_points(case: Case, model: Model, u: np.ndarray) -> StressPoints:
     from fem.stress.solid import solid_stress_points
 
     mesh = model.mesh
@@ -130,7 +141,9 @@ def _solid_points(case, model: Model, u: np.ndarray) -> StressPoints:
     return solid_stress_points(mesh, model.element, materials, material_id, u, strip, top)
 
 
-def recover_stresses(case, model: Model, static, harmonic) -> Stresses:
+def recover_stresses(
+    case: Case, model: Model, static: StaticResult, harmonic: HarmonicResult | None
+) -> Stresses:
     """Stresses at the static load (``static.q``) and at each probe of ``harmonic``
     (its ``probe_states``, complex reduced DOFs per G) and level."""
     direction = case.harmonic.direction if case.harmonic else "z"
@@ -194,16 +207,11 @@ def recover_stresses(case, model: Model, static, harmonic) -> Stresses:
     )
 
 
-def _row_max(rows: np.ndarray, n_rows: int, values: np.ndarray) -> np.ndarray:
-    out = np.zeros(n_rows)
-    np.maximum.at(out, rows, values)
-    return out
-
-
 def _node_tensors(n_nodes: int, points: StressPoints, vm: np.ndarray) -> np.ndarray:
     """(n_nodes, 3, 3) static tensors: per node, the point with the largest von Mises."""
-    order = np.argsort(vm, kind="stable")  # later (larger) points overwrite earlier ones
+    order = np.lexsort((vm, points.node))  # by node, then von Mises: a node's last is its max
+    last = order[np.r_[points.node[order][1:] != points.node[order][:-1], True]]
     voigt = np.zeros((n_nodes, 6))
-    voigt[points.node[order]] = points.voigt[order, :, 0]
+    voigt[points.node[last]] = points.voigt[last, :, 0]
     index = np.array([[0, 5, 4], [5, 1, 3], [4, 3, 2]])
     return voigt[:, index]
