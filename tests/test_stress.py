@@ -221,3 +221,28 @@ def test_run_writes_the_stress_keys_static_vtu_and_the_probe_stresses(tmp_path, 
         resonance["max_von_mises_mpa"] / resonance["acceleration_g"]
         > 10 * static["max_von_mises_mpa"]
     )
+
+
+@pytest.fixture(scope="module")
+def small_case(tmp_path_factory):
+    from conftest import SMALL_CASE
+
+    path = tmp_path_factory.mktemp("small") / "small.yaml"
+    path.write_text(SMALL_CASE)
+    return path
+
+
+def test_resonant_amplification_of_the_bending_stress_agrees_between_hex20_and_beam(small_case):
+    """Cross-check of the two recoveries in the dynamic case (the beam's end forces carry
+    the elements' inertia): the root bending stress at mode_1 over the static one, per G,
+    is the same for hex20 and the beam model within 1 % (their absolute values differ by
+    the models' 3 % stiffness difference), and about 1 / (2 zeta) = 25 for zeta = 0.02."""
+    ratios = []
+    for element in ("hex20", "beam"):
+        a = analyse(load_case(small_case, [f"mesh.element={element}"]))
+        resonance = next(p for p in a.stresses.probes if p.probe == "mode_1")
+        level_g = a.harmonic.levels[-1] / STANDARD_GRAVITY
+        per_g = resonance.per_level[-1].max_bending_stress_pa / level_g
+        ratios.append(per_g / a.stresses.static.max_bending_stress_pa)
+    assert ratios[0] == pytest.approx(ratios[1], rel=0.01)
+    assert 20 < ratios[0] < 30
