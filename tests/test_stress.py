@@ -246,3 +246,25 @@ def test_resonant_amplification_of_the_bending_stress_agrees_between_hex20_and_b
         ratios.append(per_g / a.stresses.static.max_bending_stress_pa)
     assert ratios[0] == pytest.approx(ratios[1], rel=0.01)
     assert 20 < ratios[0] < 30
+
+
+def test_top_face_of_an_unstructured_mesh_is_binned_along_x():
+    """Every node of a tetrahedral mesh has its own x: the top face is binned by its mean
+    node spacing, and a row's sigma_xx (the mean of its points) belongs to its mean x."""
+    from fem.stress import _row_mean, _top_rows
+    from fem.stress.points import StressPoints
+
+    rng = np.random.default_rng(2)
+    n = 2000
+    position = np.column_stack(
+        [rng.uniform(0, 35e-3, n), rng.uniform(-10e-3, 10e-3, n), np.full(n, 0.25e-3)]
+    )
+    sigma_xx = 2e6 * (1 - position[:, 0] / 35e-3)
+    voigt = np.zeros((n, 6, 1))
+    voigt[:, 0, 0] = sigma_xx
+    points = StressPoints(np.arange(n), position, voigt, np.arange(n))
+    x, row_of = _top_rows(points)
+    spacing = np.sqrt(35e-3 * 20e-3 / n)
+    assert abs(x.size - 35e-3 / spacing) <= 2 and np.all(np.diff(x) > 0)
+    mean = _row_mean(row_of, x.size, sigma_xx)
+    assert np.allclose(mean, 2e6 * (1 - x / 35e-3), rtol=1e-6)  # x rounded to 1 nm

@@ -104,9 +104,22 @@ def _summary(points: StressPoints, vm: np.ndarray, top_sigma_xx: np.ndarray) -> 
 
 
 def _top_rows(points: StressPoints) -> tuple[np.ndarray, np.ndarray]:
-    """The distinct x of the top-face points (rounded to 1 nm) and each point's row."""
-    x = np.round(points.position[points.top, 0], 9)
-    return np.unique(x, return_inverse=True)
+    """Rows of the top-face points along x: their x and each point's row.
+
+    Points on lines across the width (a structured mesh: x repeats) are grouped by x
+    (rounded to 1 nm). Otherwise (a tetrahedral mesh, every node its own x) they are
+    binned in x by the mean node spacing of the face, sqrt(area / points), and a row's x
+    is the mean x of its points."""
+    xy = points.position[points.top, :2]
+    x = np.round(xy[:, 0], 9)
+    rows, row_of = np.unique(x, return_inverse=True)
+    if rows.size <= max(x.size // 2, 1):
+        return rows, row_of
+    spacing = np.sqrt(np.ptp(xy[:, 0]) * np.ptp(xy[:, 1]) / x.size)
+    bins = np.floor((x - x.min()) / spacing).astype(np.int64)
+    _, row_of = np.unique(bins, return_inverse=True)
+    n_rows = int(row_of.max()) + 1
+    return _row_mean(row_of, n_rows, x), row_of
 
 
 def _row_mean(rows: np.ndarray, n_rows: int, values: np.ndarray) -> np.ndarray:
