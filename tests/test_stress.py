@@ -267,4 +267,4 @@ def test_top_face_of_an_unstructured_mesh_is_binned_along_x():
     spacing = np.sqrt(35e-3 * 20e-3 / n)
     assert abs(x.size - 35e-3 / spacing) <= 2 and np.all(np.diff(x) > 0)
     mean = _row_mean(row_of, x.size, sigma_xx)
-    assert np.allclose(mean, 2e6 * (1 - x / 35e-3), rtol=1e-6)  # x rounded to 1 nm
+    assert np.allclose(mean, 2e6 * (1 - x / 35e-3), rtol=1e-9, atol=1.0)  # x rounded to 1 nm
