@@ -6,7 +6,12 @@ reference: paper-l35  # compare with the paper's numbers (fem/references/paper_l
 geometry:
   cantilever: {length: 35 mm, width: 20 mm, thickness: 0.5 mm}
   base: {length: 5 mm, width: 20 mm, height: 10 mm}
-material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
+material:  # the paper's stainless steel 304 (its Table 2), every value written out
+  name: stainless-304
+  youngs_modulus: 195 GPa
+  poisson_ratio: 0.27
+  density: 7969 kg/m^3
+  yield_strength: 252.1 MPa
 point_mass:
   mass: 5 g
   position: [30 mm, 0 mm, 0.25 mm]

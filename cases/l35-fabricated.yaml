@@ -13,7 +13,12 @@ name: L-35-fabricated
 geometry:
   cantilever: {length: 30 mm, width: 20 mm, thickness: 0.5 mm}
   base: {length: 30 mm, width: 30 mm, height: 15 mm}
-material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
+material:  # the paper's stainless steel 304 (its Table 2), every value written out
+  name: stainless-304
+  youngs_modulus: 195 GPa
+  poisson_ratio: 0.27
+  density: 7969 kg/m^3
+  yield_strength: 252.1 MPa
 point_mass:
   mass: 3 g
   position: [25 mm, 0 mm, 0.25 mm]

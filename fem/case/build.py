@@ -35,12 +35,28 @@ from fem.case.schema import (
     TransientSection,
 )
 from fem.constants import RAD_TO_DEG
+from fem.materials import FIELDS, MATERIALS
 from fem.transient.presets import ACCELEROMETER_PRESETS, GYRO_PRESETS
 from fem.units import G_ACCEL
 
 
+CASE_FILE = "the case file"
+"""The source of a material value the case gives itself."""
+
+
 def _material(m: MaterialSection) -> Material:
-    return Material(m.youngs_modulus, m.poisson_ratio, m.density)
+    """The material: a named one's values with those the case gives replacing them."""
+    named = None if m.name is None else MATERIALS[m.name]
+    values, sources = {}, []
+    for field in FIELDS:
+        given = getattr(m, field)
+        if given is not None:
+            values[field] = given
+            sources.append((field, CASE_FILE))
+        elif named is not None:
+            values[field] = getattr(named, field)
+            sources.append((field, named.source_of(field)))
+    return Material(**values, name=m.name, sources=tuple(sources))
 
 
 def _point_mass(m: PointMassSection | None) -> PointMass | None:

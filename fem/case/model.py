@@ -66,11 +66,17 @@ class Geometry:
 
 @dataclass(frozen=True)
 class Material:
-    """Isotropic linear elastic material: E (Pa), nu, rho (kg/m^3)."""
+    """Isotropic linear elastic material: E (Pa), nu, rho (kg/m^3), optionally the yield
+    strength (Pa); ``name`` is the named material it starts from (:mod:`fem.materials`)
+    or None, and ``sources`` pairs each field with where its value comes from (a named
+    material's source, or ``'the case file'``)."""
 
     youngs_modulus: float
     poisson_ratio: float
     density: float
+    yield_strength: float | None = None
+    name: str | None = None
+    sources: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)

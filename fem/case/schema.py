@@ -52,6 +52,7 @@ from fem.case.model import (
 )
 from fem.case.overrides import join, steps_of
 from fem.errors import CaseError
+from fem.materials import MATERIALS, unknown_material
 from fem.transient.examples import EXAMPLE_PREFIX, EXAMPLES
 from fem.transient.presets import ACCELEROMETER_PRESETS, GYRO_PRESETS
 from fem.units import shown, ureg
@@ -127,11 +128,43 @@ def _poisson_ratio(value: Any) -> float:
     return x
 
 
+def _material_name(value: Any) -> str:
+    if not isinstance(value, str) or value not in MATERIALS:
+        fail(unknown_material(value if isinstance(value, str) else shown(value)))
+    return value
+
+
 class MaterialSection(Section):
+    """A material: a name of :data:`fem.materials.MATERIALS` (``stainless-304``), its
+    values (E, nu, rho and optionally the yield strength), or a name with values that
+    replace the named material's, field by field."""
+
     where: ClassVar[str] = "material"
-    youngs_modulus: Quantity("pressure", "youngs_modulus", "positive")
-    poisson_ratio: Checked(_poisson_ratio, float)
-    density: Quantity("density", "density", "positive")
+    name: Checked(_material_name, str) | None = None
+    youngs_modulus: Quantity("pressure", "youngs_modulus", "positive") | None = None
+    poisson_ratio: Checked(_poisson_ratio, float) | None = None
+    density: Quantity("density", "density", "positive") | None = None
+    yield_strength: Quantity("pressure", None, "positive") | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _as_mapping(cls, data: Any) -> Any:
+        """A bare name stands for ``{name: NAME}``; without a name, E, nu and rho are
+        required."""
+        if isinstance(data, str):
+            if data not in MATERIALS:
+                fail(unknown_material(data))
+            data = {"name": data}
+        data = Section._as_mapping.__func__(cls, data)
+        if data.get("name") is None:
+            for name in ("youngs_modulus", "poisson_ratio", "density"):
+                if name not in data:
+                    fail(
+                        "required key is missing; add it, or name a material such as "
+                        f"{{name: stainless-304}} ({', '.join(MATERIALS)}).",
+                        name,
+                    )
+        return data
 
 
 class PointMassSection(Section):
