@@ -39,7 +39,6 @@ from fem.materials import FIELDS, MATERIALS
 from fem.transient.presets import ACCELEROMETER_PRESETS, GYRO_PRESETS
 from fem.units import G_ACCEL
 
-
 CASE_FILE = "the case file"
 """The source of a material value the case gives itself."""
 
