@@ -115,16 +115,28 @@ def test_design_differences_name_every_changed_key() -> None:
 
 def test_terminal_summary_reads_the_analysis(l35) -> None:
     lines = terminal_summary(l35).splitlines()
-    assert len(lines) == 1 + l35.modal.frequencies_hz.size + 2
-    assert lines[1].split()[:2] == ["1", f"{l35.modal.frequencies_hz[0]:.3f}"]
+    assert lines[0] == "design L-35:"
+    assert "  strip (length x width x thickness): 35 x 20 x 0.5 mm" in lines
+    head = lines.index(next(x for x in lines if x.lstrip().startswith("mode")))
+    assert lines[head + 1].split()[:2] == ["1", f"{l35.modal.frequencies_hz[0]:.3f}"]
+    static = lines[head + 1 + l35.modal.frequencies_hz.size]
     tip_mm = l35.static.tip_deflection * 1e3
-    assert lines[-2].startswith(f"static 1 G: tip deflection {tip_mm:.5f} mm")
+    assert static.startswith(f"static 1 G: tip deflection {tip_mm:.5f} mm")
     band = l35.harmonic.band
-    assert lines[-1].startswith(f"S_j in 0.1-40 Hz: {band.mean:.5f} (deg/s)/(G/s) = ")
+    sj = lines[head + 2 + l35.modal.frequencies_hz.size]
+    assert sj.startswith(f"S_j in 0.1-40 Hz: {band.mean:.5f} (deg/s)/(G/s) = ")
     # 5 mV/(deg/s) gyroscope: mV/(G/s) is five times (deg/s)/(G/s)
-    assert f"= {band.mean * 5:.4f} mV/(G/s)" in lines[-1]
+    assert f"= {band.mean * 5:.4f} mV/(G/s)" in sj
+    assert f"jerk = gyroscope reading / S_j with S_j = {band.mean:.5f}" in terminal_summary(l35)
+    checks_at = lines.index("checks:")
+    assert [x.split()[1] for x in lines[checks_at + 1 :]] == [
+        "first_frequency:", "sj_flatness:", "gyro_range_in_band:", "gyro_range_at_resonance:",
+        "max_stress:", "max_jerk:",
+    ]  # fmt: skip
     without = analyse(load_case(CASES / "l35.yaml", ["mesh.element=beam", "harmonic=null"]))
-    assert not terminal_summary(without).splitlines()[-1].startswith("S_j")
+    text = terminal_summary(without)
+    assert "S_j in" not in text and "jerk = gyroscope reading" not in text
+    assert "skipped sj_flatness: no harmonic section" in text
 
 
 def test_a_study_shows_table1_only_for_a_case_that_asks_for_the_paper() -> None:

@@ -51,7 +51,8 @@ def _material(m: MaterialSection) -> Material:
         given = getattr(m, field)
         if given is not None:
             values[field] = given
-            sources.append((field, CASE_FILE))
+            same = named is not None and given == getattr(named, field)
+            sources.append((field, named.source_of(field) if same else CASE_FILE))
         elif named is not None:
             values[field] = getattr(named, field)
             sources.append((field, named.source_of(field)))

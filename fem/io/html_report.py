@@ -34,6 +34,9 @@ __all__ = ["html_report", "PAPER_SECTION", "SECTIONS", "TRANSIENT_SECTION"]
 #: (anchor, heading) of the sections of a run with a harmonic section, in page order
 #: (without one, the harmonic, probe and calibration sections are left out)
 SECTIONS = (
+    ("design", "Design"),
+    ("checks", "Design checks"),
+    ("sensitivity", "The sensitivity to use"),
     ("model", "Model summary"),
     ("modes", "Modes"),
     ("closed-form", "Closed-form comparison"),
@@ -65,6 +68,14 @@ td.thumb img { width: 180px; display: block; }
 figure { margin: 1em 0; }
 figure img { max-width: 100%; border: 1px solid #e0e5ec; }
 figcaption { font-size: .9em; color: #555; }
+td.pass { color: #1b7a30; font-weight: bold; }
+td.warn { color: #a15c00; font-weight: bold; }
+td.skipped { color: #777; }
+.lightbox { display: none; }
+.lightbox:target { display: flex; position: fixed; inset: 0; background: rgba(0,0,0,.8);
+                   align-items: center; justify-content: center; z-index: 10; }
+.lightbox img { max-width: 95vw; max-height: 90vh; background: #fff; }
+.lightbox p { color: #fff; position: absolute; bottom: 1em; }
 .meta, .note { color: #555; font-size: .9em; }
 .warn { background: #fff6e0; border-left: 4px solid #e0a800; padding: .4em .8em; }
 """
@@ -74,11 +85,22 @@ def _esc(value) -> str:
     return html.escape(report.fmt(value))
 
 
-def _table(header: Sequence[str], rows: Sequence[Sequence], extra: Sequence[str] = ()) -> str:
-    """An HTML table; ``extra`` holds one pre-built HTML cell per row (thumbnails)."""
+def _table(
+    header: Sequence[str],
+    rows: Sequence[Sequence],
+    extra: Sequence[str] = (),
+    classes: Sequence[str] = (),
+) -> str:
+    """An HTML table with its header row; ``extra`` holds one pre-built HTML cell per row
+    (thumbnails), ``classes`` a CSS class per column ('' for none)."""
     out = ["<table>", "<tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>"]
     for i, row in enumerate(rows):
-        cells = "".join(f"<td>{_esc(v)}</td>" for v in row)
+        cells = "".join(
+            f'<td class="{classes[j]} {_esc(v)}">{_esc(v)}</td>'
+            if j < len(classes) and classes[j]
+            else f"<td>{_esc(v)}</td>"
+            for j, v in enumerate(row)
+        )
         if extra:
             cells += extra[i]
         out.append(f"<tr>{cells}</tr>")
@@ -194,11 +216,20 @@ def _model_section(analysis: Analysis) -> list[str]:
     return out
 
 
+MODES_NOTE = (
+    "Each mode's natural frequency and its effective mass fractions: the share of the "
+    "model's mass that a base motion along x, y or z sets moving in that mode (the "
+    "fractions of one direction add up to 1 over all modes). Values below 1e-9 are "
+    "round-off of an exact zero and shown as 0. Click a picture to open it full size "
+    "(click again to close)."
+)
+
+
 def _modes_section(
     analysis: Analysis, directory: Path, thumbnails: Mapping[str, Path]
 ) -> list[str]:
     header, rows = report.mode_rows(analysis)
-    thumbs, figures = [], []
+    thumbs, full = [], []
     for row in rows:
         k = int(row[0])
         png = directory / f"mode_{k}.png"
@@ -206,18 +237,52 @@ def _modes_section(
         if uri is None:
             thumbs.append('<td class="thumb">–</td>')
             continue
-        thumbs.append(
-            f'<td class="thumb"><a href="#mode-{k}"><img src="{uri}" alt="mode {k}"></a></td>'
+        caption = (
+            f"Mode {k} at {float(row[1]):.2f} Hz: deformed shape coloured by displacement "
+            "magnitude, undeformed outline in grey"
         )
-        figures.append(
-            _figure(png, f"Mode {k} at {float(row[1]):.2f} Hz: deformed shape coloured by "
-                    "displacement magnitude, undeformed outline in grey", f"mode-{k}")
-        )  # fmt: skip
-    out = [_table([*header, "shape"], rows, thumbs)]
-    if figures:
-        out += figures
+        thumbs.append(
+            f'<td class="thumb"><a href="#mode-{k}" title="{html.escape(caption)}">'
+            f'<img src="{uri}" alt="mode {k}"></a></td>'
+        )
+        full.append(
+            f'<div class="lightbox" id="mode-{k}"><a href="#modes">'
+            f'<img src="{_data_uri(png)}" alt="{html.escape(caption)}"></a>'
+            f"<p>{html.escape(caption)}</p></div>"
+        )
+    out = [f'<p class="note">{html.escape(MODES_NOTE)}</p>', _table([*header, "shape"], rows,
+                                                                    thumbs)]  # fmt: skip
+    if full:
+        out += full
     else:
         out.append('<p class="note">No mode renderings (output.render off, or no renderer).</p>')
+    return out
+
+
+def _design_section(analysis: Analysis) -> list[str]:
+    return [
+        "<p>The sensor this report is about, as the case file describes it. Lengths in mm; "
+        "x runs along the strip from the clamped root to the tip, z through the thickness; "
+        "E is Young's modulus, nu Poisson's ratio, rho the density.</p>",
+        _table(*report.design_rows(analysis)),
+    ]
+
+
+def _checks_section(analysis: Analysis) -> list[str]:
+    header, rows = report.check_rows(analysis)
+    return [
+        f"<p>{html.escape(report.CHECKS_INTRO)}</p>",
+        _table(header, rows, classes=("", "verdict")),
+    ]
+
+
+def _sensitivity_section(analysis: Analysis) -> list[str]:
+    out = [f"<p>{html.escape(text)}</p>" for text in report.sensitivity_statement(analysis)]
+    out += [
+        _table(*report.sensitivity_rows(analysis)),
+        f'<p class="note">{html.escape(report.VARIATION_DEFINITION)}</p>',
+        f'<p class="note">{html.escape(report.LINEARITY_DEFINITION)}</p>',
+    ]
     return out
 
 
@@ -238,9 +303,9 @@ def html_report(
     results = report.paper_results(analysis)
     title = f"jerkfem report: {case.name}"
     sections = dict(SECTIONS)
-    present = {"model", "modes", "closed-form", "static"}
+    present = {"design", "checks", "model", "modes", "closed-form", "static"}
     if analysis.harmonic is not None:
-        present |= {"harmonic", "table3", "calibration"}
+        present |= {"sensitivity", "harmonic", "table3", "calibration"}
     if analysis.transient is not None:
         sections[TRANSIENT_SECTION[0]] = TRANSIENT_SECTION[1]
         present.add(TRANSIENT_SECTION[0])
@@ -263,6 +328,10 @@ def html_report(
         body.append(f'<h2 id="{anchor}">{html.escape(sections[anchor])}</h2>')
         body.extend(parts)
 
+    section("design", _design_section(analysis))
+    section("checks", _checks_section(analysis))
+    if analysis.harmonic is not None:
+        section("sensitivity", _sensitivity_section(analysis))
     section("model", _model_section(analysis))
     section("modes", _modes_section(analysis, d, thumbnails or {}))
     formulas = (
@@ -278,7 +347,15 @@ def html_report(
             _table(*report.frequency_rows(analysis)),
         ],
     )
-    section("static", [_table(*report.static_rows(analysis))])
+    section(
+        "static",
+        [
+            "<p>The response to a steady base acceleration of 1 G along the excitation axis: "
+            "the tip's deflection and the gyroscope's rotation (its angle, not its rate), "
+            "against beam theory.</p>",
+            _table(*report.static_rows(analysis)),
+        ],
+    )
     h = analysis.harmonic
     if h is not None:
         figure_of = " (paper Figure 12)" if paper is not None else ""
@@ -295,14 +372,19 @@ def html_report(
             ],
         )
         layout = ["<p>In the layout of the paper's Table 3.</p>"] if paper is not None else []
-        section("table3", [*layout, _table(*report.probe_rows(analysis))])
+        probe_note = (
+            "<p>Steady-state amplitudes at the probe frequencies for each excitation level: "
+            "U_tip is the tip's deflection (mm), Omega the gyroscope's angular velocity "
+            "(deg/s), the reading the jerk is computed from.</p>"
+        )
+        section("table3", [probe_note, *layout, _table(*report.probe_rows(analysis))])
         cal = h.calibration
         fit = [
             ["slope (mV/(G/s))", cal.slope_mV_per_G_s],
             ["intercept (mV)", cal.intercept_mV],
             ["slope through the origin (mV/(G/s))", cal.slope_through_origin_mV_per_G_s],
             ["R^2", cal.r_squared],
-            ["linearity (% of full scale)", cal.linearity_pct],
+            ["linearity (% of the largest calibration output)", cal.linearity_pct],
             ["max measurable jerk (G/s)", cal.max_jerk_G_s],
             ["calibration points", cal.n_points],
         ]
@@ -311,10 +393,12 @@ def html_report(
             _figure(
                 d / "calibration.png", f"Output voltage against jerk with the fit{calibration_of}"
             ),
+            "<p>The calibration points are every pair of the calibration frequencies and "
+            "levels: the jerk 2 pi f a (G/s) and the gyroscope's output (mV). The line is "
+            "their least-squares fit; the sensitivity to use is discussed above.</p>",
             _table(["fit", "value"], fit),
+            f'<p class="note">{html.escape(report.LINEARITY_DEFINITION)}</p>',
         ]
-        if results is None:  # with the paper's results, it stands beside them
-            calibration_parts.append(_table(*report.sensitivity_rows(analysis)))
         section("calibration", calibration_parts)
     if analysis.transient is not None:
         section(
@@ -334,10 +418,7 @@ def html_report(
         if results is not None:
             paper_parts.append(_table(*_paper_rows(analysis, results)))
         if results is not None and h is not None:
-            paper_parts += [
-                _table(*report.sensitivity_rows(analysis)),
-                f"<p>{html.escape(report.sj_note(analysis, paper))}</p>",
-            ]
+            paper_parts.append(f"<p>{html.escape(report.sj_note(analysis, paper))}</p>")
         section("paper", paper_parts)
     return (
         "<!DOCTYPE html>\n"

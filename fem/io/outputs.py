@@ -18,6 +18,8 @@ import numpy as np
 
 from fem import __version__
 from fem.constants import RAD_TO_DEG
+from fem.design_checks import checks
+from fem.io.design import design_summary
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
 from fem.io.renders import ModeRenderings, mode_fields
@@ -63,6 +65,8 @@ def summary(analysis: Analysis, case_sha256: str) -> dict:
         },
         "references": analysis.closed_forms.as_summary(),
         "warnings": list(analysis.warnings),
+        "design": design_summary(analysis),
+        "checks": [c.as_dict() for c in checks(analysis)],
     }
     paper = reference_of(case)
     if paper is not None:  # only a case that asks for the paper's numbers gets them

@@ -17,6 +17,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
+from fem.design_checks import checks
+from fem.io.design import design_lines, design_rows
+from fem.io.numbers import MASS_FRACTION_RESOLUTION, cleaned, number
 from fem.references import reference_of
 
 if TYPE_CHECKING:
@@ -33,10 +36,8 @@ def paper_results(analysis: Analysis) -> ModuleType | None:
 
 
 def fmt(v) -> str:
-    """A table cell as text: floats to 5 significant digits."""
-    if isinstance(v, (float, np.floating)):
-        return f"{v:.5g}"
-    return str(v)
+    """A table cell as text: floats to 5 significant digits (:func:`number`)."""
+    return number(v)
 
 
 def _table(header: list[str], rows: list[list]) -> str:
@@ -70,8 +71,12 @@ def mode_rows(analysis: Analysis) -> Rows:
     modal = analysis.modal
     return (
         ["mode", "frequency (Hz)", "eff. mass fraction x", "y", "z"],
-        [[i + 1, f, *modal.effective_mass_fraction[i]] for i, f in enumerate(modal.frequencies_hz)],
-    )
+        [
+            [i + 1, f, *(cleaned(x, MASS_FRACTION_RESOLUTION)
+                         for x in modal.effective_mass_fraction[i])]
+            for i, f in enumerate(modal.frequencies_hz)
+        ],
+    )  # fmt: skip
 
 
 def frequency_rows(analysis: Analysis) -> Rows:
@@ -155,19 +160,93 @@ def gyro_mV_per_deg_s(analysis) -> float:
     return analysis.case.sensor.gyro_sensitivity / RAD_TO_DEG * 1e3
 
 
+def _pct_of(value: float, reference: float) -> str:
+    return f"{(value / reference - 1) * 100:+.2f} %"
+
+
+def band_deviation_pct(analysis: Analysis) -> float:
+    """The largest deviation of S_j in the band from the band mean, in % (the paper's
+    "±x %" of a constant sensitivity)."""
+    band = analysis.harmonic.band
+    return max(band.maximum / band.mean - 1, 1 - band.minimum / band.mean) * 100
+
+
+def gyro_full_scale_mV(analysis: Analysis) -> float:
+    """The gyroscope's full-scale output: its range times its sensitivity (mV)."""
+    return analysis.case.sensor.gyro_range * RAD_TO_DEG * gyro_mV_per_deg_s(analysis)
+
+
+VARIATION_DEFINITION = (
+    "Variation: (largest S_j - smallest S_j) / band mean over the band, in %. Stated as "
+    "±% (the way published sensors state it): the largest deviation of S_j from the band "
+    "mean, the largest error of a jerk read with the band mean anywhere in the band."
+)
+LINEARITY_DEFINITION = (
+    "Linearity: the largest distance of a calibration point from the fitted line, in % of "
+    "the largest calibration output, stated as ±% (the way published sensors state it)."
+)
+
+
+def sensitivity_statement(analysis: Analysis) -> list[str]:
+    """Which S_j to use, said plainly, and how the other two differ from it."""
+    h = analysis.harmonic
+    band, cal = h.band, h.calibration
+    gyro = gyro_mV_per_deg_s(analysis)
+    mean_mv = band.mean * gyro
+    lo, hi = band.band_hz
+    f_top = band.band_hz[1]
+    use = (
+        f"Use S_j = {fmt(band.mean)} (deg/s)/(G/s) = {fmt(mean_mv)} mV/(G/s): jerk = "
+        "gyroscope reading / S_j (the reading in deg/s gives the jerk in G/s; in mV, "
+        f"through the gyroscope's {fmt(gyro)} mV/(deg/s), likewise). This S_j is the band "
+        f"mean, the average of S_j over {lo:g}-{hi:g} Hz: it belongs to the sensor, not to "
+        "a choice of calibration points or levels, and a jerk read with it anywhere in the "
+        f"band is within {_pct_of(band.minimum, band.mean)} to "
+        f"{_pct_of(band.maximum, band.mean)} of the true jerk (S_j runs from "
+        f"{fmt(band.minimum)} to {fmt(band.maximum)} (deg/s)/(G/s))."
+    )
+    others = (
+        "The other two: the calibration slope through the origin, "
+        f"{fmt(cal.slope_through_origin_mV_per_G_s)} mV/(G/s) "
+        f"({_pct_of(cal.slope_through_origin_mV_per_G_s, mean_mv)} from the band mean), "
+        "fits reading = S_j x jerk to the calibration points; it weights the largest jerks "
+        f"(the highest frequencies and levels) most, so it leans towards S_j near {f_top:g} "
+        "Hz. The least-squares fit with intercept, reading = "
+        f"{fmt(cal.slope_mV_per_G_s)} mV/(G/s) x jerk {cal.intercept_mV:+.3g} mV "
+        f"({_pct_of(cal.slope_mV_per_G_s, mean_mv)}), is the usual calibration line; "
+        "its intercept is no offset of the sensor (at rest the gyroscope reads 0) but the "
+        "trace of S_j rising with frequency, so it is not for converting readings. The "
+        "three agree when S_j is flat over the band (f1 far above it) and part as much as "
+        "S_j varies."
+    )
+    return [use, others]
+
+
 def sensitivity_rows(analysis: Analysis) -> Rows:
-    """Band sensitivity and calibration fit (against the paper's, for its design)."""
+    """Band sensitivity and calibration fit, ours and in the paper's terms (against the
+    paper's numbers, for its design)."""
     harmonic = analysis.harmonic
     band, cal = harmonic.band, harmonic.calibration
+    gyro = gyro_mV_per_deg_s(analysis)
+    full_scale = gyro_full_scale_mV(analysis)
+    linearity_fs = cal.linearity_pct * float(np.max(np.abs(cal.voltage_mV))) / full_scale
     rows: list[list] = [
-        ["S_j band mean ((deg/s)/(G/s))", band.mean],
-        ["S_j band mean (mV/(G/s))", band.mean * gyro_mV_per_deg_s(analysis)],
-        ["S_j variation over band (%)", band.variation_pct],
-        ["calibration slope (mV/(G/s))", cal.slope_mV_per_G_s],
+        ["S_j to use: band mean ((deg/s)/(G/s))", band.mean],
+        ["S_j to use: band mean (mV/(G/s))", band.mean * gyro],
+        ["S_j smallest and largest in the band ((deg/s)/(G/s))",
+         f"{fmt(band.minimum)} to {fmt(band.maximum)}"],
+        ["S_j variation over the band, (max - min) / mean (%)", band.variation_pct],
+        ["S_j as ±%: the largest deviation from the band mean (%)",
+         f"±{band_deviation_pct(analysis):.2f}"],
+        ["calibration slope through the origin (mV/(G/s))", cal.slope_through_origin_mV_per_G_s],
+        ["calibration fit with intercept: slope (mV/(G/s))", cal.slope_mV_per_G_s],
+        ["calibration fit with intercept: intercept (mV)", cal.intercept_mV],
         ["calibration R^2", cal.r_squared],
-        ["linearity (% of full scale)", cal.linearity_pct],
+        ["linearity, % of the largest calibration output (±%)", f"±{cal.linearity_pct:.2f}"],
+        [f"linearity, % of the gyroscope's full scale {fmt(full_scale)} mV (±%)",
+         f"±{linearity_fs:.2f}"],
         ["max measurable jerk (G/s)", cal.max_jerk_G_s],
-    ]
+    ]  # fmt: skip
     paper = paper_results(analysis)
     if paper is None:
         return ["quantity", "FE"], rows
@@ -175,13 +254,38 @@ def sensitivity_rows(analysis: Analysis) -> Rows:
     claims = [
         values.S_j_deg_s_per_G_s,
         values.S_j_mV_per_G_s,
+        "",
+        "",
         f"{paper.S_J_VARIATION_CLAIM} (claimed)",
         values.S_j_mV_per_G_s,
+        "",
+        "",
         values.calibration_r_squared,
         paper.LINEARITY_CLAIM,
+        "",
         values.max_jerk_G_s,
     ]
     return ["quantity", "FE", "paper"], [[*r, c] for r, c in zip(rows, claims, strict=True)]
+
+
+def check_rows(analysis: Analysis) -> Rows:
+    """The design checks: one row each with its verdict and number."""
+    rows = [
+        [c.name, c.status, "" if c.value is None else c.value,
+         "" if c.limit is None else c.limit, c.unit, c.sentence]
+        for c in checks(analysis)
+    ]  # fmt: skip
+    return ["check", "verdict", "value", "limit", "unit", "what was compared"], rows
+
+
+CHECKS_INTRO = (
+    "Each check compares one number of this run with a limit: pass, warn, or skipped "
+    "when the run did not compute what it needs. f1 is held against the design rule "
+    "that it be 3 to 5 times the top of the band, the variation of S_j against the 12.5 % that "
+    "rule allows, the gyroscope's angular velocity at the largest level against its "
+    "range (in the band, and at resonance), the largest stress against the yield "
+    "strength, and the measurable jerk against the largest jerk of the levels."
+)
 
 
 def sj_note(analysis: Analysis, paper: ModuleType) -> str:
@@ -261,6 +365,10 @@ def markdown_report(analysis: Analysis) -> str:
     out = [f"# jerkfem report: {case.name}", ""]
     if paper is not None:
         out += [reference_sentence(analysis, paper), ""]
+    out += ["## Design", "", _table(*design_rows(analysis)), ""]
+    out += ["## Design checks", "", CHECKS_INTRO, "", _table(*check_rows(analysis)), ""]
+    if analysis.harmonic is not None:
+        out += ["## The sensitivity to use", "", *_paragraphs(sensitivity_statement(analysis))]
     out += [
         model_sentence(analysis),
         "",
@@ -292,6 +400,10 @@ def markdown_report(analysis: Analysis) -> str:
             "",
             _table(*sensitivity_rows(analysis)),
             "",
+            VARIATION_DEFINITION,
+            "",
+            LINEARITY_DEFINITION,
+            "",
         ]
         if paper_results(analysis) is not None:
             out += [sj_note(analysis, paper), ""]
@@ -307,13 +419,24 @@ def markdown_report(analysis: Analysis) -> str:
     return "\n".join(out) + "\n"
 
 
+def _paragraphs(texts: list[str]) -> list[str]:
+    out: list[str] = []
+    for text in texts:
+        out += [text, ""]
+    return out
+
+
 def terminal_summary(analysis: Analysis) -> str:
-    """The lines ``jerkfem run`` prints when it is done: the modes, the static 1 G
-    response and, with a harmonic section, the band sensitivity and calibration."""
+    """The lines ``jerkfem run`` prints when it is done: the design, the modes, the static
+    1 G response and, with a harmonic section, the sensitivity to use and the
+    calibration; then the design checks."""
+    lines = [f"design {analysis.case.name}:"]
+    lines += [f"  {line}" for line in design_lines(analysis)]
     modal = analysis.modal
-    lines = [f"{'mode':>4}  {'frequency (Hz)':>14}  {'eff. mass z':>11}  {'eff. mass y':>11}"]
+    lines.append(f"{'mode':>4}  {'frequency (Hz)':>14}  {'eff. mass z':>11}  {'eff. mass y':>11}")
     for i, f in enumerate(modal.frequencies_hz):
-        fz, fy = modal.effective_mass_fraction[i, 2], modal.effective_mass_fraction[i, 1]
+        fz, fy = (cleaned(modal.effective_mass_fraction[i, k], MASS_FRACTION_RESOLUTION)
+                  for k in (2, 1))  # fmt: skip
         lines.append(f"{i + 1:>4}  {f:>14.3f}  {fz:>11.4f}  {fy:>11.4f}")
     static = analysis.static
     lines.append(
@@ -327,8 +450,15 @@ def terminal_summary(analysis: Analysis) -> str:
             f"S_j in {band.band_hz[0]:g}-{band.band_hz[1]:g} Hz: "
             f"{band.mean:.5f} (deg/s)/(G/s) = "
             f"{band.mean * gyro_mV_per_deg_s(analysis):.4f} mV/(G/s), variation "
-            f"{band.variation_pct:.2f}%; calibration slope "
-            f"{cal.slope_mV_per_G_s:.4f} mV/(G/s), R^2 {cal.r_squared:.4f}, "
+            f"{band.variation_pct:.2f}% (±{band_deviation_pct(analysis):.2f}% about the mean); "
+            f"calibration slope {cal.slope_mV_per_G_s:.4f} mV/(G/s), R^2 {cal.r_squared:.4f}, "
             f"max jerk {cal.max_jerk_G_s:.0f} G/s"
         )
+        lines.append(
+            f"jerk = gyroscope reading / S_j with S_j = {band.mean:.5f} (deg/s)/(G/s), the "
+            "band mean (report.md says why and how the calibration slopes differ)"
+        )
+    lines.append("checks:")
+    for c in checks(analysis):
+        lines.append(f"  {c.status:<7} {c.name}: {c.sentence}")
     return "\n".join(lines)
