@@ -135,7 +135,7 @@ def gyro_range_at_resonance(analysis: Analysis) -> Check:
     a_max = _largest_level_g(analysis)
     sweep = float(max(h.sensitivity.S_a_deg_s_per_G)) * a_max
     probes = [p["angular_velocity_deg_s"] for p in h.probes]
-    omega = max([sweep, *probes])
+    omega = float(max([sweep, *probes]))
     limit = _range_deg_s(analysis)
     ok = omega <= limit
     f1 = float(analysis.modal.frequencies_hz[0])

@@ -30,6 +30,7 @@ NO_RENDER = ["--set", "output.render=false"]
 RUNS: dict[str, tuple[str, list[str]]] = {
     "l35": ("cases/l35.yaml", []),
     "l35-fabricated": ("cases/l35-fabricated.yaml", ["--set", "mesh.base_size=6 mm"]),
+    "l35-aluminium": ("cases/l35-aluminium.yaml", []),
     "l35-abaqus": ("cases/l35-abaqus.yaml", []),
     "l35-gmsh-hex": ("cases/l35-gmsh-hex.yaml", []),
     "l35-gmsh-tet": ("cases/l35-gmsh-tet.yaml", []),

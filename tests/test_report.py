@@ -146,3 +146,56 @@ def test_a_study_shows_table1_only_for_a_case_that_asks_for_the_paper() -> None:
     row = run_design(CASES / "l35.yaml", ["reference=null"], ["formulas"])
     assert "paper_model" not in row and "f1_hz_paper_fea" not in row
     assert row["f1_hz_euler_bernoulli"] == pytest.approx(137.24, abs=0.005)
+
+
+@pytest.mark.parametrize(
+    ("value", "kwargs", "text"),
+    [
+        (1e-25, {"resolution": 1e-9}, "0"),
+        (-0.0, {}, "0"),
+        (0.0, {}, "0"),
+        (138.9512345, {}, "138.95"),
+        (47512.345, {}, "47512"),
+        (30966, {}, "30966"),
+        (123456789.2, {}, "123456789"),
+        (1.23456e-5, {}, "1.2346e-05"),
+        (0.98765432, {"digits": 3}, "0.988"),
+        (float("nan"), {}, "nan"),
+        ("±2", {}, "±2"),
+    ],
+)
+def test_numbers_at_sensible_precision(value, kwargs, text) -> None:
+    from fem.io.numbers import number
+
+    assert number(value, **kwargs) == text
+
+
+def test_a_round_off_effective_mass_is_zero(l35) -> None:
+    from fem.io.report import mode_rows
+
+    fractions = l35.modal.effective_mass_fraction
+    tiny = (abs(fractions) < 1e-9) & (fractions != 0)
+    _, rows = mode_rows(l35)
+    shown_zero = [[v == 0.0 for v in row[2:]] for row in rows]
+    assert all(shown_zero[i][j] for i, j in zip(*tiny.nonzero(), strict=True))
+    assert "e-1" not in markdown_report(l35).split("## Modes")[1].split("##")[0]
+
+
+def test_html_is_self_contained_with_headed_tables(l35, tmp_path: Path) -> None:
+    import re
+
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(4, 3))  # a stand-in picture for the mode rendering
+    fig.savefig(tmp_path / "mode_1.png")
+    plt.close(fig)
+    page = html_report(l35, tmp_path)
+    assert "README" not in page and "see the" not in page.lower()
+    assert page.count("<table>") == page.count("<table>\n<tr><th>")  # every table headed
+    # the thumbnail opens the full picture, which is embedded once (not shown twice)
+    assert '<a href="#mode-1"' in page and 'class="lightbox" id="mode-1"' in page
+    full = re.findall(r'<div class="lightbox" id="mode-1">.*?src="(data:image/png;[^"]+)"', page)
+    assert len(full) == 1 and page.count(full[0]) == 1
+    assert 'src="http' not in page and 'href="http' not in page
+    for word in ("Variation:", "Linearity:", "jerk = gyroscope reading / S_j"):
+        assert word in html.unescape(page)
