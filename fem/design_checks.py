@@ -80,7 +80,8 @@ def first_frequency(analysis: Analysis) -> Check:
         f"f1 = {f1:.1f} Hz is {ratio:.2f} times the band top {top:g} Hz; the design rule "
         f"asks 3-5 times ({span}): {verdict}."
     )
-    return Check("first_frequency", status, ratio, RULE_LOW, "x band top", sentence)
+    limit = RULE_HIGH if ratio > RULE_HIGH else RULE_LOW  # the bound it is held against
+    return Check("first_frequency", status, ratio, limit, "x band top", sentence)
 
 
 def sj_flatness(analysis: Analysis) -> Check:

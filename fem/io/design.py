@@ -143,7 +143,7 @@ def _sources_text(m: dict) -> str:
     return "; ".join(f"{', '.join(f)}: {s}" for s, f in by_source.items())
 
 
-def _damping_text(d: dict | None, analysis: Analysis) -> str:
+def _damping_text(d: dict | None, applied: str | None) -> str:
     if d is None:
         return "no harmonic section"
     if d["model"] == "ratio":
@@ -157,14 +157,18 @@ def _damping_text(d: dict | None, analysis: Analysis) -> str:
         if "fit_frequencies_hz" in d:
             f1, f2 = d["fit_frequencies_hz"]
             value += f" (ratio {_n(d['ratio'])} at {f1:g} and {f2:g} Hz)"
-    if analysis.harmonic is None:
-        return value
-    return f"{value}; applied as: {analysis.harmonic.damping_note}"
+    return value if applied is None else f"{value}; applied as: {applied}"
 
 
 def design_rows(analysis: Analysis) -> tuple[list[str], list[list]]:
     """The design table: what, value, and where it comes from or what it means."""
-    d = design_summary(analysis)
+    h = analysis.harmonic
+    return design_table(design_summary(analysis), None if h is None else h.damping_note)
+
+
+def design_table(d: dict, damping_note: str | None) -> tuple[list[str], list[list]]:
+    """The design table of a :func:`design_summary` (``damping_note``: the damping as the
+    sweep applied it, summary.json's ``harmonic.damping``)."""
     s, b = d["strip_mm"], d["base_mm"]
     rows: list[list] = [
         ["strip (length x width x thickness)",
@@ -210,7 +214,7 @@ def design_rows(analysis: Analysis) -> tuple[list[str], list[list]]:
         levels = ", ".join(number(a, 3) for a in e["accelerations_g"])
         rows.append(["excitation", f"base acceleration along {e['direction']}: {levels} G",
                      f"measured band {e['band_hz'][0]:g}-{e['band_hz'][1]:g} Hz"])  # fmt: skip
-    rows.append(["damping and method", _damping_text(d["damping"], analysis), ""])
+    rows.append(["damping and method", _damping_text(d["damping"], damping_note), ""])
     m = d["mesh"]
     how = (f"file {m['file']}" if m["file"] else
            f"generated, size {_n(m['size_mm'])} mm, {m['thickness_layers']} element layer"

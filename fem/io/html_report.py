@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from fem.pipeline import Analysis
 
 
-__all__ = ["html_report", "PAPER_SECTION", "SECTIONS", "TRANSIENT_SECTION"]
+__all__ = ["html_report", "page", "table", "PAPER_SECTION", "SECTIONS", "TRANSIENT_SECTION"]
 
 #: (anchor, heading) of the sections of a run with a harmonic section, in page order
 #: (without one, the harmonic, probe and calibration sections are left out)
@@ -85,7 +85,7 @@ def _esc(value) -> str:
     return html.escape(report.fmt(value))
 
 
-def _table(
+def table(
     header: Sequence[str],
     rows: Sequence[Sequence],
     extra: Sequence[str] = (),
@@ -106,6 +106,9 @@ def _table(
         out.append(f"<tr>{cells}</tr>")
     out.append("</table>")
     return "\n".join(out)
+
+
+_table = table
 
 
 #: width (px) of the mode thumbnails in the modes table
@@ -420,6 +423,11 @@ def html_report(
         if results is not None and h is not None:
             paper_parts.append(f"<p>{html.escape(report.sj_note(analysis, paper))}</p>")
         section("paper", paper_parts)
+    return page(title, body)
+
+
+def page(title: str, body: Sequence[str]) -> str:
+    """A whole self-contained HTML page: the report's style inline, ``body`` (HTML)."""
     return (
         "<!DOCTYPE html>\n"
         '<html lang="en">\n<head>\n<meta charset="utf-8">\n'
