@@ -99,3 +99,10 @@ def test_a_yield_strength_needs_a_pressure() -> None:
     with pytest.raises(CaseError) as info:
         load_case(L35, ["material.yield_strength=250 mm"])
     assert info.value.key == "material.yield_strength"
+
+
+def test_set_overrides_one_value_of_a_material_given_by_name() -> None:
+    case = load_case(CASES / "l35-aluminium.yaml", ["material.youngs_modulus=70 GPa"])
+    assert case.material.name == "aluminium-6061-t6"
+    assert case.material.youngs_modulus == 70e9 and case.material.density == 2700.0
+    assert dict(case.material.sources)["youngs_modulus"] == CASE_FILE

@@ -20,6 +20,9 @@ KEY_PATH = re.compile(
 STEP = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
 """One step of a key path: group 1 a name, or group 2 a list index."""
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+NAMED = ("material", "base_material")
+"""Top-level keys whose value may be a bare name standing for ``{name: NAME}`` (a named
+material): an override of one of their keys keeps the name and sets that key."""
 
 
 def steps_of(path: str) -> list[str | int]:
@@ -76,6 +79,8 @@ def apply_override(data: dict, text: str) -> None:
                 return
             if container.get(step) is None and not isinstance(steps[i + 1], int):
                 container[step] = {}
+            elif walked == "" and step in NAMED and isinstance(container.get(step), str):
+                container[step] = {"name": container[step]}  # material: NAME, one value set
         else:
             if not isinstance(container, list) or step >= len(container):
                 found = (
