@@ -221,8 +221,9 @@ def _model_section(analysis: Analysis) -> list[str]:
 
 MODES_NOTE = (
     "Each mode's natural frequency and its effective mass fractions: the share of the "
-    "model's mass that a base motion along x, y or z sets moving in that mode (the "
-    "fractions of one direction add up to 1 over all modes). Values below 1e-9 are "
+    "model's total mass that a base motion along x, y or z sets moving in that mode (the "
+    "fixed base is part of the total and never moves, so they add up to less than 1). "
+    "Values below 1e-9 are "
     "round-off of an exact zero and shown as 0. Click a picture to open it full size "
     "(click again to close)."
 )
