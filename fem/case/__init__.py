@@ -8,8 +8,11 @@ contract declared by the schema in :mod:`fem.case.schema` (unknown keys are erro
     geometry:                       # required
       cantilever: {length: 35 mm, width: 20 mm, thickness: 0.5 mm}
       base: {length: 5 mm, width: 20 mm, height: 10 mm}    # optional; null = clamped root
-    material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3}
-    base_material: null             # optional; defaults to material
+    material: {youngs_modulus: 195 GPa, poisson_ratio: 0.27, density: 7969 kg/m^3,
+               yield_strength: 252.1 MPa}   # yield_strength optional
+    # or a named material (fem/materials.py): material: stainless-304, or one with some
+    # values replaced: material: {name: stainless-304, youngs_modulus: 200 GPa}
+    base_material: null             # optional; defaults to material (same forms)
     point_mass:                     # optional; null = none
       mass: 5 g
       position: [30 mm, 0 mm, 0.25 mm]   # on the surface it couples to (z = +-thickness/2)
