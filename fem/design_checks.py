@@ -157,6 +157,19 @@ def _yield_strength_pa(analysis: Analysis) -> float | None:
     return min(values) if values else None
 
 
+def _where_largest(analysis: Analysis, stresses) -> str:
+    """`` at the mode_1 probe (138.2 Hz), 2 G, x = 1 mm`` (or at the static 1 G load)."""
+    cases = [("the static 1 G load", stresses.static)]
+    levels = analysis.harmonic.levels if analysis.harmonic is not None else ()
+    for probe in getattr(stresses, "probes", ()):
+        for level, summary in zip(levels, probe.per_level, strict=False):
+            where = f"the {probe.probe} probe ({probe.frequency_hz:.4g} Hz), "
+            cases.append((where + f"{level / STANDARD_GRAVITY:g} G", summary))
+    label, largest = max(cases, key=lambda c: c[1].max_von_mises_pa)
+    x_mm = largest.location_m[0] * 1e3
+    return f" at {label}, x = {x_mm:.3g} mm"
+
+
 def max_stress(analysis: Analysis) -> Check:
     """The largest von Mises stress of the run against the yield strength."""
     stresses = getattr(analysis, "stresses", None)
@@ -173,8 +186,9 @@ def max_stress(analysis: Analysis) -> Check:
     ok = sigma <= yield_pa
     sentence = (
         f"The largest von Mises stress (static 1 G, every probe and level) is "
-        f"{sigma / 1e6:.4g} MPa, {sigma / yield_pa * 100:.3g} % of the yield strength "
-        f"{yield_pa / 1e6:.4g} MPa: " + ("elastic." if ok else "the strip yields.")
+        f"{sigma / 1e6:.4g} MPa{_where_largest(analysis, stresses)}, "
+        f"{sigma / yield_pa * 100:.3g} % of the yield strength {yield_pa / 1e6:.4g} MPa: "
+        + ("elastic." if ok else "the strip yields.")
     )
     return Check("max_stress", PASS if ok else WARN, sigma / 1e6, yield_pa / 1e6, "MPa", sentence)
 

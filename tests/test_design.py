@@ -41,6 +41,10 @@ def aluminium():
     return _analysis("l35-aluminium")
 
 
+def _stresses_computed(analysis) -> bool:
+    return getattr(analysis, "stresses", None) is not None
+
+
 def _statuses(analysis) -> dict[str, str]:
     return {c.name: c.status for c in checks(analysis)}
 
@@ -67,10 +71,17 @@ def test_l35_design_section(l35) -> None:
     assert "Table 2" in d["material"]["sources"]["youngs_modulus"]  # the paper's values
 
 
+def _stress(analysis) -> str:
+    """All three sensors stay elastic: at resonance and the largest level the L-35 reaches
+    about 110 MPa of 252 (the paper: "within the elastic limit"), the aluminium strip
+    about 97 of 276, the fabricated sensor about 38 of 252; skipped without stresses."""
+    return "pass" if _stresses_computed(analysis) else "skipped"
+
+
 def test_l35_checks(l35) -> None:
     assert _statuses(l35) == {
         "first_frequency": "pass", "sj_flatness": "pass", "gyro_range_in_band": "pass",
-        "gyro_range_at_resonance": "warn", "max_stress": "skipped", "max_jerk": "pass",
+        "gyro_range_at_resonance": "warn", "max_stress": _stress(l35), "max_jerk": "pass",
     }  # fmt: skip
     by_name = {c.name: c for c in checks(l35)}
     f1 = l35.modal.frequencies_hz[0]
@@ -98,6 +109,7 @@ def test_fabricated_checks(fabricated) -> None:
     """Its f1 is more than five times the band top: stiffer than the rule asks."""
     statuses = _statuses(fabricated)
     assert statuses["first_frequency"] == "warn" and statuses["sj_flatness"] == "pass"
+    assert statuses["max_stress"] == _stress(fabricated)
     first = checks(fabricated)[0]
     assert first.value > 5 and "above the rule" in first.sentence
     assert statuses["gyro_range_in_band"] == "pass" and statuses["max_jerk"] == "pass"
@@ -117,7 +129,7 @@ def test_aluminium_checks(aluminium) -> None:
     """A third of the steel's stiffness: f1 about 2.2 times the band top, S_j not flat."""
     assert _statuses(aluminium) == {
         "first_frequency": "warn", "sj_flatness": "warn", "gyro_range_in_band": "pass",
-        "gyro_range_at_resonance": "warn", "max_stress": "skipped", "max_jerk": "pass",
+        "gyro_range_at_resonance": "warn", "max_stress": _stress(aluminium), "max_jerk": "pass",
     }  # fmt: skip
     flat = checks(aluminium)[1]
     assert flat.value > FLATNESS_LIMIT_PCT and "not flat" in flat.sentence
@@ -153,7 +165,8 @@ def test_without_a_harmonic_section_the_response_checks_are_skipped() -> None:
     analysis = _analysis("l35", ["harmonic=null"])
     statuses = _statuses(analysis)
     assert statuses["first_frequency"] == "pass"
-    assert {statuses[n] for n in statuses if n != "first_frequency"} == {"skipped"}
+    response = ("sj_flatness", "gyro_range_in_band", "gyro_range_at_resonance", "max_jerk")
+    assert {statuses[n] for n in response} == {"skipped"}
 
 
 def test_the_stress_check_reads_the_stresses(l35) -> None:
@@ -161,7 +174,8 @@ def test_the_stress_check_reads_the_stresses(l35) -> None:
         check = {c.name: c for c in checks(l35)}["max_stress"]
         assert check.status == "skipped" and "stresses not computed" in check.sentence
         return
-    check = {c.name: c for c in checks(l35)}["max_stress"]  # pragma: no cover - with h16s
+    check = {c.name: c for c in checks(l35)}["max_stress"]
+    assert "at the mode_1 probe" in check.sentence and "2 G" in check.sentence
     sigma = l35.stresses.max_von_mises_pa / 1e6
     assert check.value == pytest.approx(sigma) and check.limit == pytest.approx(252.1)
     assert check.status == ("pass" if sigma <= 252.1 else "warn")
@@ -169,3 +183,5 @@ def test_the_stress_check_reads_the_stresses(l35) -> None:
                                                       "195 GPa, poisson_ratio: 0.27, density: "
                                                       "7969 kg/m^3}"]))  # fmt: skip
     assert {c.name: c for c in checks(no_yield)}["max_stress"].status == "skipped"
+    weak = analyse(load_case(CASES / "l35.yaml", [*BEAM, "material.yield_strength=50 MPa"]))
+    assert {c.name: c for c in checks(weak)}["max_stress"].status == "warn"
