@@ -16,7 +16,8 @@ with its number: pass, warn, or skipped (when the run has not computed what it n
 - ``max_stress``: the largest von Mises stress (static 1 G, every probe and level)
   against the material's yield strength.
 - ``max_jerk``: the largest measurable jerk (the range over the band's largest S_j)
-  against the largest jerk of the excitation levels in the band (2 pi f_top a_max).
+  against the largest jerk of the excitation levels in the band (2 pi f_top a_max) and,
+  with a transient section, the record's peak jerk.
 """
 
 from __future__ import annotations
@@ -201,13 +202,17 @@ def max_jerk(analysis: Analysis) -> Check:
     measurable = h.calibration.max_jerk_G_s
     top, a_max = h.band.band_hz[1], _largest_level_g(analysis)
     largest = 2 * math.pi * top * a_max
-    ok = measurable >= largest
     sentence = (
         f"The gyroscope's range lets the sensor measure jerks up to {measurable:.4g} G/s "
         f"({measurable * STANDARD_GRAVITY:.4g} m/s^3); the largest level in the band, "
-        f"{a_max:g} G at {top:g} Hz, is a jerk of {largest:.4g} G/s: "
-        + ("measurable." if ok else "beyond the measurable range.")
+        f"{a_max:g} G at {top:g} Hz, is a jerk of {largest:.4g} G/s"
     )
+    if analysis.transient is not None:  # the record's own peak jerk must be measurable too
+        peak = float(analysis.transient.metrics["peak_jerk_G_s"])
+        sentence += f", the record's peak jerk {peak:.4g} G/s"
+        largest = max(largest, peak)
+    ok = measurable >= largest
+    sentence += ": " + ("measurable." if ok else "beyond the measurable range.")
     return Check("max_jerk", PASS if ok else WARN, measurable, largest, "G/s", sentence)
 
 

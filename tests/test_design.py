@@ -185,3 +185,12 @@ def test_the_stress_check_reads_the_stresses(l35) -> None:
     assert {c.name: c for c in checks(no_yield)}["max_stress"].status == "skipped"
     weak = analyse(load_case(CASES / "l35.yaml", [*BEAM, "material.yield_strength=50 MPa"]))
     assert {c.name: c for c in checks(weak)}["max_stress"].status == "warn"
+
+
+def test_the_jerk_check_holds_a_records_peak_jerk_too() -> None:
+    analysis = analyse(load_case(CASES / "l35-transient.yaml", BEAM))
+    check = {c.name: c for c in checks(analysis)}["max_jerk"]
+    peak = float(analysis.transient.metrics["peak_jerk_G_s"])
+    assert check.limit == pytest.approx(max(peak, 2 * math.pi * 40 * 2))
+    assert f"the record's peak jerk {peak:.4g} G/s" in check.sentence
+    assert check.status == ("pass" if check.value >= check.limit else "warn")
