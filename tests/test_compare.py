@@ -30,7 +30,7 @@ def test_the_terminal_shows_the_runs_side_by_side(runs, capsys) -> None:
     capsys.readouterr()
     assert main(["compare", *map(str, runs)]) == 0
     out = capsys.readouterr().out
-    for heading in ("Design:", "Modes:", "Sensitivities:", "Design checks:"):
+    for heading in ("Design:", "Modes and static 1 G:", "Sensitivities:", "Design checks:"):
         assert heading in out
     summaries = [json.loads((d / "summary.json").read_text()) for d in runs]
     f1 = [s["modal"]["frequencies_hz"][0] for s in summaries]
@@ -38,6 +38,11 @@ def test_the_terminal_shows_the_runs_side_by_side(runs, capsys) -> None:
     assert row.split()[3:] == [f"{f:.5g}" for f in f1]
     material = next(line for line in out.splitlines() if line.startswith("strip material"))
     assert "stainless-304" in material and "aluminium-6061-t6" in material
+    if "max_von_mises_mpa" in summaries[0]["static_1g"]:  # runs that recover stresses
+        stress = next(x for x in out.splitlines() if x.startswith("static 1 G largest von"))
+        assert stress.split()[-2:] == [
+            f"{s['static_1g']['max_von_mises_mpa']:.5g}" for s in summaries
+        ]
     first = next(line for line in out.splitlines() if line.startswith("first_frequency"))
     assert first.split()[1:2] == ["pass:"] and "warn:" in first  # steel passes, aluminium not
 

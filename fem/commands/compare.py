@@ -91,7 +91,7 @@ def comparison(directories: list[Path]) -> list[tuple[str, Table]]:
                                                                  strict=True))]  # fmt: skip
     return [
         ("Design", (header, _design(summaries))),
-        ("Modes", (header, _modes(summaries))),
+        ("Modes and static 1 G", (header, _modes(summaries))),
         ("Sensitivities", (header, _sensitivities(summaries))),
         ("Design checks", (header, _checks(summaries))),
     ]
@@ -126,7 +126,10 @@ def _modes(summaries: list[dict]) -> list[list]:
         m = s["modal"]
         rows = [[f"mode {k + 1} (Hz)", f] for k, f in enumerate(m["frequencies_hz"])]
         rows.append(["mode 1 effective mass fraction z", m["effective_mass_fraction_z"][0]])
-        rows.append(["static 1 G tip deflection (mm)", s["static_1g"]["tip_deflection_mm"]])
+        static = s["static_1g"]
+        rows.append(["static 1 G tip deflection (mm)", static["tip_deflection_mm"]])
+        if "max_von_mises_mpa" in static:  # runs that recovered stresses
+            rows.append(["static 1 G largest von Mises stress (MPa)", static["max_von_mises_mpa"]])
         columns.append(rows)
     return _merged(columns)
 
