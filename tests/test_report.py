@@ -115,16 +115,28 @@ def test_design_differences_name_every_changed_key() -> None:
 
 def test_terminal_summary_reads_the_analysis(l35) -> None:
     lines = terminal_summary(l35).splitlines()
-    assert len(lines) == 1 + l35.modal.frequencies_hz.size + 2
-    assert lines[1].split()[:2] == ["1", f"{l35.modal.frequencies_hz[0]:.3f}"]
+    assert lines[0] == "design L-35:"
+    assert "  strip (length x width x thickness): 35 x 20 x 0.5 mm" in lines
+    head = lines.index(next(x for x in lines if x.lstrip().startswith("mode")))
+    assert lines[head + 1].split()[:2] == ["1", f"{l35.modal.frequencies_hz[0]:.3f}"]
+    static = lines[head + 1 + l35.modal.frequencies_hz.size]
     tip_mm = l35.static.tip_deflection * 1e3
-    assert lines[-2].startswith(f"static 1 G: tip deflection {tip_mm:.5f} mm")
+    assert static.startswith(f"static 1 G: tip deflection {tip_mm:.5f} mm")
     band = l35.harmonic.band
-    assert lines[-1].startswith(f"S_j in 0.1-40 Hz: {band.mean:.5f} (deg/s)/(G/s) = ")
+    sj = lines[head + 2 + l35.modal.frequencies_hz.size]
+    assert sj.startswith(f"S_j in 0.1-40 Hz: {band.mean:.5f} (deg/s)/(G/s) = ")
     # 5 mV/(deg/s) gyroscope: mV/(G/s) is five times (deg/s)/(G/s)
-    assert f"= {band.mean * 5:.4f} mV/(G/s)" in lines[-1]
+    assert f"= {band.mean * 5:.4f} mV/(G/s)" in sj
+    assert f"jerk = gyroscope reading / S_j with S_j = {band.mean:.5f}" in terminal_summary(l35)
+    checks_at = lines.index("checks:")
+    assert [x.split()[1] for x in lines[checks_at + 1 :]] == [
+        "first_frequency:", "sj_flatness:", "gyro_range_in_band:", "gyro_range_at_resonance:",
+        "max_stress:", "max_jerk:",
+    ]  # fmt: skip
     without = analyse(load_case(CASES / "l35.yaml", ["mesh.element=beam", "harmonic=null"]))
-    assert not terminal_summary(without).splitlines()[-1].startswith("S_j")
+    text = terminal_summary(without)
+    assert "S_j in" not in text and "jerk = gyroscope reading" not in text
+    assert "skipped sj_flatness: no harmonic section" in text
 
 
 def test_a_study_shows_table1_only_for_a_case_that_asks_for_the_paper() -> None:
@@ -134,3 +146,56 @@ def test_a_study_shows_table1_only_for_a_case_that_asks_for_the_paper() -> None:
     row = run_design(CASES / "l35.yaml", ["reference=null"], ["formulas"])
     assert "paper_model" not in row and "f1_hz_paper_fea" not in row
     assert row["f1_hz_euler_bernoulli"] == pytest.approx(137.24, abs=0.005)
+
+
+@pytest.mark.parametrize(
+    ("value", "kwargs", "text"),
+    [
+        (1e-25, {"resolution": 1e-9}, "0"),
+        (-0.0, {}, "0"),
+        (0.0, {}, "0"),
+        (138.9512345, {}, "138.95"),
+        (47512.345, {}, "47512"),
+        (30966, {}, "30966"),
+        (123456789.2, {}, "123456789"),
+        (1.23456e-5, {}, "1.2346e-05"),
+        (0.98765432, {"digits": 3}, "0.988"),
+        (float("nan"), {}, "nan"),
+        ("±2", {}, "±2"),
+    ],
+)
+def test_numbers_at_sensible_precision(value, kwargs, text) -> None:
+    from fem.io.numbers import number
+
+    assert number(value, **kwargs) == text
+
+
+def test_a_round_off_effective_mass_is_zero(l35) -> None:
+    from fem.io.report import mode_rows
+
+    fractions = l35.modal.effective_mass_fraction
+    tiny = (abs(fractions) < 1e-9) & (fractions != 0)
+    _, rows = mode_rows(l35)
+    shown_zero = [[v == 0.0 for v in row[2:]] for row in rows]
+    assert all(shown_zero[i][j] for i, j in zip(*tiny.nonzero(), strict=True))
+    assert "e-1" not in markdown_report(l35).split("## Modes")[1].split("##")[0]
+
+
+def test_html_is_self_contained_with_headed_tables(l35, tmp_path: Path) -> None:
+    import re
+
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(4, 3))  # a stand-in picture for the mode rendering
+    fig.savefig(tmp_path / "mode_1.png")
+    plt.close(fig)
+    page = html_report(l35, tmp_path)
+    assert "README" not in page and "see the" not in page.lower()
+    assert page.count("<table>") == page.count("<table>\n<tr><th>")  # every table headed
+    # the thumbnail opens the full picture, which is embedded once (not shown twice)
+    assert '<a href="#mode-1"' in page and 'class="lightbox" id="mode-1"' in page
+    full = re.findall(r'<div class="lightbox" id="mode-1">.*?src="(data:image/png;[^"]+)"', page)
+    assert len(full) == 1 and page.count(full[0]) == 1
+    assert 'src="http' not in page and 'href="http' not in page
+    for word in ("Variation:", "Linearity:", "jerk = gyroscope reading / S_j"):
+        assert word in html.unescape(page)

@@ -19,6 +19,8 @@ import numpy as np
 
 from fem import __version__
 from fem.constants import RAD_TO_DEG
+from fem.design_checks import checks
+from fem.io.design import design_summary
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
 from fem.io.renders import ModeRenderings, mode_fields
@@ -64,6 +66,8 @@ def summary(analysis: Analysis, case_sha256: str) -> dict:
         },
         "references": analysis.closed_forms.as_summary(),
         "warnings": list(analysis.warnings),
+        "design": design_summary(analysis),
+        "checks": [c.as_dict() for c in checks(analysis)],
     }
     stresses = analysis.stresses
     if stresses is not None:
