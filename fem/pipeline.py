@@ -27,6 +27,7 @@ from fem.constants import RAD_TO_DEG
 from fem.errors import ModelError
 from fem.model import AXES, Model
 from fem.resources import (
+    BAND_POINTS,
     SweepCost,
     TransientCost,
     check_factor_memory,
@@ -281,6 +282,25 @@ def _probe_frequencies(probes, modal: ModalResult) -> list[float]:
     return out
 
 
+def band_frequencies(band_hz) -> np.ndarray:
+    """The frequencies the band statistics of S_j are taken at, the same for every method
+    and independent of ``harmonic.points``: :data:`~fem.resources.BAND_POINTS`
+    log-spaced from the band's bottom (at least 1 mHz) to its top."""
+    return np.geomspace(max(band_hz[0], 1e-3), band_hz[1], BAND_POINTS)
+
+
+def with_frequencies(grid: np.ndarray, extra_hz) -> np.ndarray:
+    """The sweep grid with the frequencies ``extra_hz`` (the probes) added, so that every
+    probe is a row of frf.csv; one already on the grid (to 1e-9 relative, such as a
+    ``mode_N`` probe on the clustered points) adds nothing."""
+    grid = np.asarray(grid, float)
+    new = [
+        float(f) for f in extra_hz
+        if not np.any(np.abs(grid - f) <= 1e-9 * max(abs(float(f)), 1e-3))
+    ]  # fmt: skip
+    return np.unique(np.concatenate([grid, new])) if new else grid
+
+
 def harmonic_sweep(
     case: Case,
     model: Model,
@@ -291,7 +311,8 @@ def harmonic_sweep(
     factorization: tuple[Factorization, float] | None = None,
 ) -> HarmonicResult:
     """The harmonic sweep of ``case.harmonic``: transfer functions, the jerk sensitivity,
-    its band statistics, the probes and the calibration curve. ``factorization``: the
+    its band statistics (on :func:`band_frequencies`, whatever the method), the probes
+    (points of the sweep grid too) and the calibration curve. ``factorization``: the
     modal solve's ``(lu, sigma)`` of K - sigma M, the Krylov method's first expansion
     point."""
     spec = case.harmonic
@@ -300,16 +321,19 @@ def harmonic_sweep(
     in_range = (modal.frequencies_hz >= spec.range_hz[0]) & (
         modal.frequencies_hz <= spec.range_hz[1]
     )
-    freqs = frequency_grid(
-        spec.range_hz[0], spec.range_hz[1], spec.points, modal.frequencies_hz[in_range],
-        ratios[in_range], spec.cluster,
+    probes_hz = _probe_frequencies(spec.probes, modal)
+    freqs = with_frequencies(
+        frequency_grid(
+            spec.range_hz[0], spec.range_hz[1], spec.points, modal.frequencies_hz[in_range],
+            ratios[in_range], spec.cluster,
+        ),
+        [f for f in probes_hz if spec.range_hz[0] <= f <= spec.range_hz[1]],
     )  # fmt: skip
     axis = case.sensor.axis
     names = [f"tip_u{spec.direction}", f"gyro_r{axis}"]
     R = _stack([model.readouts[n] for n in names])
-    probes_hz = _probe_frequencies(spec.probes, modal)
     band = case.sensor.band_hz
-    band_grid = np.geomspace(max(band[0], 1e-3), band[1], 400)
+    band_grid = band_frequencies(band)
     cal_f = np.asarray(case.calibration.frequencies_hz, float)
     if spec.method == "modal":
         note = damping.describe() + " (modal superposition with static residual)"
@@ -319,9 +343,6 @@ def harmonic_sweep(
 
     else:
         eta = damping.full_eta()
-        band_grid = freqs[(freqs >= band[0]) & (freqs <= band[1])]
-        if band_grid.size < 2:
-            band_grid = np.linspace(band[0], band[1], 5)
         # every frequency any output needs, each solved once (the costly part)
         wanted = np.unique(np.concatenate([freqs, band_grid, cal_f, probes_hz]))
         index = {float(f): i for i, f in enumerate(wanted)}

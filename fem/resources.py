@@ -172,22 +172,29 @@ def rigid_body_modes(eigenvalues: np.ndarray, K: sp.spmatrix, M: sp.spmatrix) ->
 MODAL_SECONDS_PER_POINT = 1.0e-4
 MODAL_BYTES_PER_POINT = 1.4e3
 OUTPUT_BYTES_PER_POINT = 400.0
-#: a full (direct) complex solve: about 6 s per frequency on the 1 mm L-35 hex20 model
-#: (31k DOFs, 0.39 GB of complex factor; 1.0 s at 2 mm, 0.08 GB; 2 busy cores); other
-#: models scale with their factor size
-FULL_SECONDS_PER_SOLVE = 6.0
+#: a full (direct) complex solve: 2.4-2.7 s per frequency on the 1 mm L-35 hex20 model
+#: (31k DOFs, 0.39 GB of complex factor; 2 busy cores; benchmarks/README.md section 10;
+#: 3 s with a margin); other models scale with their factor size
+FULL_SECONDS_PER_SOLVE = 3.0
 FULL_REFERENCE_BYTES = 0.39e9
-#: the Krylov full method (fem.solve.krylov): about two real factorizations (the modal
-#: solve's is reused; half a complex one's cost each), a basis of some 20 vectors, and
-#: per frequency a projected solve plus the true residual (products with K V and M V):
-#: 1.5e-8 s per frequency, vector and DOF measured on the 1 mm L-35 (2 busy cores)
-KRYLOV_FACTORIZATIONS = 2
-KRYLOV_VECTORS = 20
-KRYLOV_SECONDS_PER_ENTRY = 1.5e-8
+#: the Krylov full method (fem.solve.krylov), measured on the 1 mm L-35 (31k DOFs, 2 busy
+#: cores; ``benchmarks/harmonic.py`` and README section 10): the modal solve's factor of
+#: K - sigma M is the first expansion point; the basis of 14 vectors took 8 solves on it
+#: and no new factorization; each frequency then costs a projected solve and its true
+#: residual (products with K V and M V): 2.0 ms per frequency (715 frequencies: 2.35 s,
+#: 315: 1.55 s), 4.6e-9 s per frequency, vector and DOF. The estimate allows one real
+#: factorization (0.8 s, a further expansion point) and scales it and the solves (0.1 s
+#: each) with the factor's size as the direct solves are
+KRYLOV_FACTORIZATIONS = 1
+KRYLOV_FACTOR_SECONDS = 1.0
+KRYLOV_SOLVES = 8
+KRYLOV_SECONDS_PER_SOLVE = 0.1
+KRYLOV_VECTORS = 14
+KRYLOV_SECONDS_PER_ENTRY = 5e-9
 #: refused unless --force: a sweep longer than an hour, or result files beyond 1 GB
 MAX_SWEEP_SECONDS = 3600.0
 MAX_OUTPUT_BYTES = 2.0**30
-#: the band grid of the modal method, the extra log-spaced Bode points, and the
+#: the band grid of every method, the extra log-spaced Bode points, and the
 #: frequencies packed around each mode in range (fem.solve.harmonic.frequency_grid)
 BAND_POINTS, BODE_POINTS, CLUSTER_POINTS_PER_MODE = 400, 300, 13
 
@@ -207,7 +214,8 @@ class SweepCost:
         if self.method == "full":
             what = (
                 f"{self.frequencies:.3g} frequencies by a Krylov reduced model of the full "
-                f"system (about {self.solves:.3g} factorizations)"
+                f"system (at most {self.solves:.3g} new factorization(s), "
+                f"{KRYLOV_SOLVES} solves, then a projected solve per frequency)"
             )
         elif self.solves:
             what = f"{self.solves:.3g} full complex solves"
@@ -244,25 +252,28 @@ def estimate_sweep_cost(case, n_dofs: float, nnz: float) -> SweepCost | None:
     spec = case.harmonic
     if spec is None:
         return None
-    grid = float(spec.points)
+    grid = float(spec.points) + len(spec.probes)  # the probes are points of the grid
     if spec.cluster:
         grid += CLUSTER_POINTS_PER_MODE * case.modal.modes
-    extra = len(case.calibration.frequencies_hz) + len(spec.probes)
     output = OUTPUT_BYTES_PER_POINT * grid
     if spec.method == "modal":
         return SweepCost(
             "modal", grid, 0.0, MODAL_SECONDS_PER_POINT * grid, MODAL_BYTES_PER_POINT * grid,
             output,
         )  # fmt: skip
-    solves = grid + extra
+    # the full methods solve the grid, the band statistics' own frequencies
+    # (fem.pipeline.band_frequencies) and the calibration's
+    solves = grid + BAND_POINTS + len(case.calibration.frequencies_hz)
     factor = factor_bytes(n_dofs, nnz, "pardiso", complex_values=True)
-    per_solve = FULL_SECONDS_PER_SOLVE * max(factor / FULL_REFERENCE_BYTES, 0.05)
-    if spec.method == "full":  # Krylov: real factorizations, projected solves, residuals
-        seconds = 0.5 * per_solve * KRYLOV_FACTORIZATIONS
+    scale = max(factor / FULL_REFERENCE_BYTES, 0.05)
+    if spec.method == "full":  # Krylov: a factorization, basis solves, projected solves
+        seconds = scale * (
+            KRYLOV_FACTOR_SECONDS * KRYLOV_FACTORIZATIONS + KRYLOV_SECONDS_PER_SOLVE * KRYLOV_SOLVES
+        )
         seconds += KRYLOV_SECONDS_PER_ENTRY * solves * KRYLOV_VECTORS * n_dofs
         held = 8.0 * n_dofs * 3 * KRYLOV_VECTORS + 16.0 * solves * KRYLOV_VECTORS
         return SweepCost("full", solves, KRYLOV_FACTORIZATIONS, seconds, held + factor, output)
-    seconds = per_solve * solves
+    seconds = FULL_SECONDS_PER_SOLVE * scale * solves
     held = 16.0 * n_dofs * solves  # every solved response is kept until the end
     return SweepCost("full-direct", grid, solves, seconds, held + factor, output)
 

@@ -121,8 +121,9 @@ def test_rayleigh_fit_gives_ratio_at_both_frequencies():
 @pytest.mark.parametrize(
     ("method", "estimate"),
     [
-        ("full-direct", "12 full complex solves"),  # 5 + 4 calibration + 3 probes
-        ("full", "12 frequencies by a Krylov reduced model of the full system"),
+        # 5 points + 3 probes + 400 band frequencies + 4 calibration frequencies
+        ("full-direct", "412 full complex solves"),
+        ("full", "412 frequencies by a Krylov reduced model of the full system"),
     ],
 )
 def test_analyse_says_the_full_sweep_cost_before_it_starts(method, estimate):
@@ -137,3 +138,52 @@ def test_analyse_says_the_full_sweep_cost_before_it_starts(method, estimate):
     index = next(i for i, s in enumerate(lines) if estimate in s)
     assert lines[index + 1] == "  harmonic sweep ..."
     assert analysis.harmonic is not None and analysis.harmonic.method == method
+
+
+def _beam_sweep(*overrides: str):
+    from fem.case import load_case
+    from fem.pipeline import analyse
+
+    case = load_case("cases/l35.yaml", ["mesh.element=beam", "output.render=false", *overrides])
+    return analyse(case, progress=False).harmonic
+
+
+@pytest.fixture(scope="module")
+def beam_sweeps():
+    return {
+        points: _beam_sweep(f"harmonic.points={points}", "harmonic.probes=[1 Hz, 40 Hz, 77.7 Hz]")
+        for points in (301, 101)
+    }
+
+
+def test_the_band_sensitivity_does_not_depend_on_the_sweep_points(beam_sweeps):
+    """The band statistics come from their own frequencies (400 log-spaced in the band),
+    not from the sweep grid: 301 and 101 points give the same numbers to the last bit."""
+    a, b = beam_sweeps[301].band, beam_sweeps[101].band
+    assert beam_sweeps[301].freq_hz.size > beam_sweeps[101].freq_hz.size
+    assert (a.mean, a.minimum, a.maximum, a.n_points) == (b.mean, b.minimum, b.maximum, 400)
+
+
+def test_probe_frequencies_are_points_of_the_sweep(beam_sweeps):
+    """77.7 Hz is on neither grid: it becomes a row of frf.csv, whose angular velocity
+    there equals the probe's (same transfer function, same frequency)."""
+    from fem.constants import RAD_TO_DEG
+
+    for h in beam_sweeps.values():
+        for row in h.probes:
+            i = int(np.argmin(np.abs(h.freq_hz - row["frequency_hz"])))
+            assert h.freq_hz[i] == pytest.approx(row["frequency_hz"], rel=1e-9)
+            omega = 2 * np.pi * h.freq_hz[i] * abs(h.theta_per_accel[i]) * RAD_TO_DEG
+            level = row["acceleration_g"] * 9.80665
+            assert omega * level == pytest.approx(row["angular_velocity_deg_s"], rel=1e-9)
+
+
+def test_the_band_sensitivity_agrees_between_methods(beam_sweeps):
+    """The Krylov full method on the same 400 band frequencies: the same band statistics
+    as modal superposition to 0.5% (the modal method's static residual against the full
+    system, the ratio applied as a structural loss factor), whatever the sweep points."""
+    full = _beam_sweep("harmonic.method=full", "harmonic.points=31")
+    modal = beam_sweeps[301].band
+    assert full.band.n_points == 400
+    assert full.band.mean == pytest.approx(modal.mean, rel=5e-3)
+    assert full.band.maximum == pytest.approx(modal.maximum, rel=5e-3)
