@@ -58,6 +58,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"fem.commands.{name}").register(sub)
+    for command in sub.choices.values():  # `jerkfem run CASE --debug` as well
+        command.add_argument(
+            "--debug", action="store_true", default=argparse.SUPPRESS,
+            help="show tracebacks on errors",
+        )  # fmt: skip
     return parser
 
 

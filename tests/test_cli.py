@@ -148,3 +148,16 @@ def test_a_directory_with_a_users_file_is_refused_untouched(small_run, tmp_path,
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: --out") and "stale.txt" in err and "\n" not in err
     assert [p.name for p in out.iterdir()] == ["stale.txt"]
+
+
+def test_debug_is_accepted_after_the_sub_command(tmp_path, capsys):
+    """`jerkfem check CASE --debug` shows the traceback as `jerkfem --debug check CASE`
+    does: the error is raised instead of becoming one line."""
+    from fem.errors import JerkfemError
+
+    missing = str(tmp_path / "none.yaml")
+    assert main(["check", missing]) == 2
+    assert capsys.readouterr().err.startswith("error: ")
+    for argv in (["--debug", "check", missing], ["check", missing, "--debug"]):
+        with pytest.raises(JerkfemError):
+            main(argv)

@@ -70,11 +70,29 @@ def test_render_command_re_renders_a_mode_and_a_probe(small_run: Path, tmp_path:
     assert "probe_40Hz.png" in capsys.readouterr().out
 
 
+def test_render_probe_takes_the_nearest_saved_probe_and_mode_names(small_run, tmp_path, capsys):
+    """--probe 35 renders the 40 Hz probe (the nearest, and says so); --probe mode_1 the
+    probe at the first natural frequency, as a case file's ``mode_1`` probe."""
+    import csv
+
+    png = tmp_path / "near.png"
+    assert main(["render", str(small_run), "--probe", "35", "--out", str(png)]) == 0
+    err = capsys.readouterr().err
+    assert "no probe at 35 Hz: the nearest saved probe is 40 Hz" in err
+    assert_not_blank(png)
+    with (small_run / "modes.csv").open() as fh:
+        f1 = float(next(csv.DictReader(fh))["frequency_hz"])
+    assert main(["render", str(small_run), "--probe", "mode_1", "--debug"]) == 0
+    out = capsys.readouterr()
+    assert f"probe_{float(f'{f1:.6g}'):g}Hz.png" in out.out and "no probe at" not in out.err
+    assert_not_blank(small_run / f"probe_{float(f'{f1:.6g}'):g}Hz.png")
+
+
 @pytest.mark.parametrize(
     ("argv", "fragment"),
     [
         (["--mode", "9"], "--mode: "),
-        (["--probe", "100"], "saved probes at 1, 40,"),
+        (["--probe", "mode_9"], "--probe: 'mode_9': the run's modes.csv holds no mode 9"),
         (["--probe", "fast"], "--probe: "),
         (["--scale", "0"], "--scale: "),
     ],

@@ -1,7 +1,8 @@
 """``jerkfem render DIR``: re-render a mode shape or a harmonic response from saved results.
 
 Reads ``DIR/modes.vtu`` (``--mode N``, the default is mode 1) or ``DIR/harmonic.vtu``
-(``--probe FREQ``: the probe frequency nearest FREQ) and writes a PNG, off-screen, in a
+(``--probe FREQ`` or ``--probe mode_N``: the saved probe nearest FREQ, or the N-th
+natural frequency) and writes a PNG, off-screen, in a
 worker process (see :mod:`fem.io.render_pool`), so it works on machines without a display.
 It never replaces a file it did not write: into DIR only when DIR is a results directory
 (its manifest lists the new PNG), with ``--out`` only a new file or one jerkfem wrote.
@@ -28,7 +29,8 @@ def register(sub) -> None:
     which.add_argument("--mode", type=int, default=None, metavar="N", help="mode number (1)")
     which.add_argument(
         "--probe", default=None, metavar="FREQ",
-        help="probe frequency, such as 40 or '139.1 Hz' (the nearest saved probe)",
+        help="probe frequency, such as 40 or '139.1 Hz', or mode_N as in case files "
+        "(the nearest saved probe)",
     )  # fmt: skip
     p.add_argument(
         "--scale", type=float, default=None, metavar="S",
@@ -58,17 +60,37 @@ def _point_data_names(vtu: Path) -> list[str]:
         ) from None
 
 
-def _probe_frequency(text: str) -> float:
+def _probe_frequency(text: str, directory: Path) -> float:
+    """The frequency ``--probe`` asks for: a number (Hz), a quantity ('139.1 Hz') or
+    ``mode_N`` (the N-th natural frequency of the run, from its modes.csv)."""
     from fem.errors import CaseError
+    from fem.render import mode_frequencies
     from fem.units import parse_quantity
 
     value = text.strip()
+    mode = re.fullmatch(r"mode_(\d+)", value)
+    if mode:
+        frequencies = mode_frequencies(directory / "modes.vtu")
+        n = int(mode.group(1))
+        if n not in frequencies:
+            raise CaseError(
+                "--probe",
+                f"{text!r}: the run's modes.csv holds no mode {n}"
+                + (f" (modes 1 to {max(frequencies)})" if frequencies else "")
+                + "; give a mode it holds or a frequency such as '139.1 Hz'.",
+            )
+        return frequencies[n]
     if re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", value):
         value += " Hz"
     f = parse_quantity(value, "frequency", "--probe")
     if f < 0:
         raise CaseError("--probe", f"must be zero or more, got {text!r}.")
     return f
+
+
+def nearest_probe(saved_hz, frequency_hz: float) -> float:
+    """The saved probe frequency nearest ``frequency_hz``."""
+    return min(saved_hz, key=lambda x: (abs(x - frequency_hz), x))
 
 
 def run(args) -> int:
@@ -107,7 +129,7 @@ def run(args) -> int:
         png = args.out or d / f"mode_{mode}.png"
         job = {"kind": "mode", "vtu": vtu, "mode": mode, "png": png}
     else:
-        f = _probe_frequency(args.probe)
+        f = _probe_frequency(args.probe, d)
         vtu = d / "harmonic.vtu"
         if not vtu.is_file():
             raise CaseError(
@@ -118,13 +140,12 @@ def run(args) -> int:
         fields = probe_fields(_point_data_names(vtu))
         if not fields:
             raise CaseError("--probe", f"{str(vtu)!r} holds no probe fields; run the case again.")
-        nearest = min(fields, key=lambda x: abs(x - f))
+        nearest = nearest_probe(fields, f)
         if abs(nearest - f) > max(0.005 * nearest, 0.01):
             listed = ", ".join(f"{x:g}" for x in sorted(fields))
-            raise CaseError(
-                "--probe",
-                f"there is no probe at {f:g} Hz; the run saved probes at {listed} Hz "
-                "(harmonic.probes sets them).",
+            echo(
+                f"no probe at {f:g} Hz: the nearest saved probe is {nearest:g} Hz (saved: "
+                f"{listed} Hz; harmonic.probes sets them)"
             )
         png = args.out or d / f"probe_{nearest:g}Hz.png"
         job = {"kind": "probe", "vtu": vtu, "frequency_hz": nearest, "png": png}
