@@ -65,6 +65,25 @@ def test_modes_vtu_holds_one_vector_per_mode(small_run):
     assert np.abs(m.point_data["mode_1"]).max() == pytest.approx(1.0)
 
 
+def test_vtu_files_carry_mode_frequencies_and_units_in_their_field_data(small_run):
+    """Read back with meshio: the mode frequencies (as summary.json), the probe
+    frequencies, and a unit for every point array (JSON text in UTF-8 bytes)."""
+    _, _, out = small_run
+    s = json.loads((out / "summary.json").read_text())
+    modes = meshio.read(out / "modes.vtu")
+    assert modes.field_data["frequencies_hz"] == pytest.approx(s["modal"]["frequencies_hz"])
+    units = json.loads(bytes(modes.field_data["units"]).decode("utf-8"))
+    assert set(units) == set(modes.point_data) and units["mode_1"].startswith("1 (")
+    harmonic = meshio.read(out / "harmonic.vtu")
+    probes = sorted({r["frequency_hz"] for r in s["harmonic"]["probes"]})
+    assert sorted(harmonic.field_data["probe_frequencies_hz"]) == pytest.approx(probes)
+    assert harmonic.field_data["frequencies_hz"] == pytest.approx(s["modal"]["frequencies_hz"])
+    units = json.loads(bytes(harmonic.field_data["units"]).decode("utf-8"))
+    assert set(units) == set(harmonic.point_data)
+    assert units["u_per_G_40Hz_phase_deg"] == "deg"
+    assert units["u_per_G_40Hz_amplitude"].startswith("m per G")
+
+
 def test_probe_table_scales_linearly_with_level(small_run):
     _, _, out = small_run
     s = json.loads((out / "summary.json").read_text())

@@ -9,8 +9,10 @@ import csv
 import io
 import json
 import math
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from xml.sax.saxutils import escape
 
 import meshio
 import numpy as np
@@ -59,8 +61,36 @@ def write_csv(path: Path, columns: Mapping[str, Sequence]) -> None:
     write_text(path, buf.getvalue())
 
 
-def write_vtu(path: Path, mesh: Mesh, point_data: Mapping[str, np.ndarray]) -> None:
-    """The mesh with point-data arrays (vectors (n, 3) or scalars (n,)), VTK XML."""
+#: units of the point-data arrays jerkfem writes, by name (the first pattern matching)
+UNITS = (
+    (re.compile(r"mode_\d+$"), "1 (mode shape scaled to a largest component of 1)"),
+    (re.compile(r".*_phase_deg$"), "deg"),
+    (re.compile(r"u_per_G_.*"), "m per G of base acceleration (complex amplitude parts)"),
+    (re.compile(r"(displacement|u)$"), "m"),
+    (re.compile(r"(stress|von_mises|.*_pa)$"), "Pa"),
+)
+
+
+def unit_of(name: str) -> str | None:
+    """The unit of a point-data array jerkfem writes (None: not one of :data:`UNITS`)."""
+    return next((unit for pattern, unit in UNITS if pattern.match(name)), None)
+
+
+def write_vtu(
+    path: Path,
+    mesh: Mesh,
+    point_data: Mapping[str, np.ndarray],
+    field_data: Mapping[str, Sequence[float]] | None = None,
+    units: Mapping[str, str] | None = None,
+) -> None:
+    """The mesh with point-data arrays (vectors (n, 3) or scalars (n,)), VTK XML.
+
+    The file's field data holds the numbers of ``field_data`` (such as
+    ``frequencies_hz``: the mode frequencies) and ``units``: a JSON object of each point
+    array's unit (``units`` given here, else :func:`unit_of`), stored as its UTF-8 bytes
+    (VTK's string arrays are not read by meshio):
+    ``json.loads(bytes(meshio.read(path).field_data["units"]))``.
+    """
     for name, arr in point_data.items():
         if not np.all(np.isfinite(arr)):
             raise SolverError(f"point data {name} holds NaN or Inf; refusing to write {path}.")
@@ -70,3 +100,32 @@ def write_vtu(path: Path, mesh: Mesh, point_data: Mapping[str, np.ndarray]) -> N
         point_data={k: np.ascontiguousarray(v, dtype=float) for k, v in point_data.items()},
     )
     meshio.write(Path(path), m, file_format="vtu")
+    described = {k: (units or {}).get(k) or unit_of(k) for k in point_data}
+    arrays = {k: np.asarray(v, float).ravel() for k, v in (field_data or {}).items()}
+    for name, values in arrays.items():
+        if not np.all(np.isfinite(values)):
+            raise SolverError(f"field data {name} holds NaN or Inf; refusing to write {path}.")
+    text = json.dumps({k: v for k, v in described.items() if v}, ensure_ascii=False)
+    _add_field_data(Path(path), arrays, text.encode("utf-8"))
+
+
+def _add_field_data(path: Path, arrays: Mapping[str, np.ndarray], units: bytes) -> None:
+    """Insert a ``<FieldData>`` block (ASCII arrays) into the VTU file meshio wrote (its
+    writer has none)."""
+    rows = [
+        f'<DataArray type="Float64" Name="{escape(name, {chr(34): "&quot;"})}" '
+        f'NumberOfTuples="{values.size}" format="ascii">'
+        + " ".join(f"{v:.17g}" for v in values)
+        + "</DataArray>"
+        for name, values in arrays.items()
+    ]
+    rows.append(
+        f'<DataArray type="UInt8" Name="units" NumberOfTuples="{len(units)}" format="ascii">'
+        + " ".join(str(b) for b in units)
+        + "</DataArray>"
+    )
+    block = ("<FieldData>\n" + "\n".join(rows) + "\n</FieldData>\n").encode("ascii")
+    data = path.read_bytes()
+    tag = b"<UnstructuredGrid>\n"
+    at = data.index(tag) + len(tag)
+    path.write_bytes(data[:at] + block + data[at:])

@@ -167,7 +167,10 @@ def write_outputs(
             cols[f"effective_mass_fraction_{ax}"] = modal.effective_mass_fraction[:, i]
         write_csv(d / "modes.csv", cols)
         if analysis.case.output.vtu:
-            write_vtu(d / "modes.vtu", analysis.model.mesh, fields)
+            write_vtu(
+                d / "modes.vtu", analysis.model.mesh, fields,
+                {"frequencies_hz": modal.frequencies_hz},
+            )  # fmt: skip
         stages.lap("write modes")
         if analysis.harmonic is not None:
             _write_harmonic(analysis, d, stages)
@@ -262,7 +265,11 @@ def _write_harmonic(analysis: Analysis, d: Path, stages: _Clock) -> None:
             fields[f"{tag}_imag"] = u.imag
             fields[f"{tag}_amplitude"] = np.abs(u)
             fields[f"{tag}_phase_deg"] = np.angle(u, deg=True)
-        write_vtu(d / "harmonic.vtu", analysis.model.mesh, fields)
+        write_vtu(
+            d / "harmonic.vtu", analysis.model.mesh, fields,
+            {"frequencies_hz": analysis.modal.frequencies_hz,
+             "probe_frequencies_hz": list(h.probe_fields)},
+        )  # fmt: skip
     stages.lap("write harmonic tables")
     if analysis.case.output.plots:
         from fem import plot  # matplotlib: imported only by runs that draw
