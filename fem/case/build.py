@@ -147,7 +147,7 @@ def build_case(m: CaseFile, raw: dict, source: str) -> Case:
         harmonic=harmonic,
         sensor=_sensor(m.sensor),
         calibration=CalibrationSpec(m.calibration.frequencies, calibration_levels),
-        output=OutputSpec(m.output.vtu, m.output.plots, m.output.render, m.output.render_modes),
+        output=OutputSpec(**m.output.model_dump()),  # the same fields
         reference=m.reference,
         transient=_transient(m.transient),
         source=source,

@@ -224,6 +224,7 @@ class OutputSpec:
     plots: bool
     render: bool = True
     render_modes: int = 3
+    frequency_axis: str = "log"  # of the figures: "log" or "linear"
 
 
 @dataclass(frozen=True)

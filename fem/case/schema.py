@@ -548,6 +548,8 @@ class OutputSection(Section):
     plots: Flag = True
     render: Flag = True
     render_modes: Count(1, "render_modes") = 3
+    frequency_axis: Choice(("log", "linear")) = "log"
+    """The frequency axis of the figures of S_a, S_j and the levels: log or linear."""
 
 
 class CaseFile(Section):
