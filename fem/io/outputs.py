@@ -275,8 +275,5 @@ def _write_harmonic(analysis: Analysis, d: Path, stages: _Clock) -> None:
         from fem import plot  # matplotlib: imported only by runs that draw
 
         stages.lap("import matplotlib")
-        band = analysis.case.sensor.band_hz
-        plot.bode(d / "bode.png", h, analysis.modal.frequencies_hz, band)
-        plot.levels(d / "levels.png", h)
-        plot.calibration(d / "calibration.png", c)
+        plot.figures(d, analysis)
         stages.lap("write figures")
