@@ -30,7 +30,7 @@ def test_run_writes_the_contracted_files_and_keys(small_run):
     code, _, out = small_run
     assert code == 0
     for name in ["summary.json", "modes.csv", "modes.vtu", "frf.csv", "probes.csv",
-                 "calibration.csv", "harmonic.vtu", "bode.png", "levels.png",
+                 "calibration.csv", "harmonic.vtu", "bode.png", "levels.png", "electrical.png",
                  "calibration.png", "report.md"]:  # fmt: skip
         assert (out / name).is_file(), name
     s = json.loads((out / "summary.json").read_text())
