@@ -89,6 +89,49 @@ def _peak_phase(u: np.ndarray) -> np.ndarray:
     return a * np.cos(phi) - b * np.sin(phi)
 
 
+#: the corners of a rectangular section in its local (y', z') axes, counter-clockwise
+_SECTION_CORNERS = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
+
+
+def swept_sections(
+    points: np.ndarray,
+    cells: np.ndarray,
+    frames: np.ndarray,
+    half_sizes: np.ndarray,
+    fields: dict[str, tuple[np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """A beam model as the solid it stands for: each line cell's rectangular section swept
+    along its axis, one hexahedron per cell, and each field's displacement of the section
+    corners from the node's translation ``u`` and rotation ``theta`` (small rotations:
+    u + theta x r, the section rigid in its plane, as the beam element assumes). So a
+    twist of the section shows as the strip's edges rising on one side and sinking on
+    the other, not as a tilt of a line.
+
+    ``frames`` (n_cells, 3, 3): rows x', y', z' of each cell (:func:`fem.elements.beam.
+    local_frames`); ``half_sizes`` (n_cells, 2): half the section along y' and z';
+    ``fields``: name -> (u (n, 3), theta (n, 3)) per node. A node takes the section of a
+    cell it ends (the cells meeting at a node share their section: one part). Returns
+    (corner points (4 n, 3), hexahedra (n_cells, 8), name -> corner displacements).
+    """
+    points = np.asarray(points, float)
+    cells = np.asarray(cells, np.int64)
+    n = points.shape[0]
+    axes = np.zeros((n, 2, 3))  # each node's (y', z') unit vectors times the half sizes
+    scaled = np.asarray(frames, float)[:, 1:, :] * np.asarray(half_sizes, float)[:, :, None]
+    for end in (1, 0):
+        axes[cells[:, end]] = scaled
+    offsets = np.einsum("ca,nad->ncd", _SECTION_CORNERS, axes)  # (n, 4, 3)
+    corners = (points[:, None, :] + offsets).reshape(-1, 3)
+    hexahedra = np.concatenate(
+        [4 * cells[:, :1] + np.arange(4), 4 * cells[:, 1:] + np.arange(4)], 1
+    )
+    moved = {
+        name: (u[:, None, :] + np.cross(theta[:, None, :], offsets)).reshape(-1, 3)
+        for name, (u, theta) in fields.items()
+    }
+    return corners, hexahedra, moved
+
+
 # --------------------------------------------------------------------------- drawing
 
 
@@ -150,13 +193,15 @@ def _plot(
     camera: str | None,
     note: Callable[[float, float], str],
     canvas: _Canvas | None = None,
+    marker: tuple[np.ndarray, np.ndarray, str] | None = None,
 ) -> float:
     """Draw ``grid`` deformed by ``scale * displacement`` coloured by ``colour``; write
     ``png`` (atomically; ``None``: none, a warm-up). ``note(scale, largest drawn displacement
     in m)`` is the line about the scale in the upper right corner. Returns the scale used.
 
     ``canvas`` is reused and left open; without one a plotter is made for this picture
-    and closed."""
+    and closed. ``marker`` (position, displacement on the scale of ``displacement``,
+    label): a point drawn as a red sphere where it moves to, labelled (the gyroscope)."""
     camera = camera or "iso"
     if camera not in CAMERAS:
         raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
@@ -199,6 +244,8 @@ def _plot(
                 "title_font_size": 16, "label_font_size": 14, "fmt": "%.3g",
             },
         )  # fmt: skip
+        if marker is not None:
+            _add_marker(plotter, marker, scale, size)
         plotter.add_text(title, position="upper_left", font_size=12, color="black")
         plotter.add_text(
             note(scale, scale * umax), position="upper_right", font_size=9, color="#4d4d4d"
@@ -222,6 +269,21 @@ def _plot(
     return scale
 
 
+def _add_marker(plotter, marker, scale: float, size: float) -> None:
+    """The marked point (the gyroscope) as a red sphere at its deformed position, with a
+    label beside it."""
+    import pyvista as pv
+
+    position, displacement, label = marker
+    centre = np.asarray(position, float) + scale * np.asarray(displacement, float)
+    plotter.add_mesh(pv.Sphere(radius=0.025 * size, center=centre), color="#d62728")
+    plotter.add_point_labels(
+        (centre + [0.0, 0.0, 0.07 * size])[None, :], [label], font_size=14,
+        text_color="#a01010", shape_color="white", shape_opacity=0.7, show_points=False,
+        always_visible=True,
+    )  # fmt: skip
+
+
 def _is_volume(grid) -> bool:
     """True if the grid has 3D cells (solids), False for lines or surfaces only."""
     import pyvista as pv
@@ -240,6 +302,7 @@ def render_mode(
     *,
     canvas: _Canvas | None = None,
     grids: dict[str, Any] | None = None,
+    marker: dict[str, Any] | None = None,
 ) -> float:
     """Render mode ``mode`` (1-based) of ``source`` (``modes.vtu``, or a grid with point
     vectors ``mode_N``) into ``png``; returns the scale.
@@ -249,6 +312,8 @@ def render_mode(
     ``frequency_hz`` or the ``modes.csv`` next to the VTU file. Renders in this process:
     use :mod:`fem.io.render_pool` where a missing OpenGL could crash it. ``canvas`` and
     ``grids`` (a cache of the meshes read, by path) let many calls share one plotter.
+    ``marker``: ``{"position": xyz, "label": text, "displacements": {"mode_N": xyz}}``, a
+    point drawn where it moves (the gyroscope, see :func:`fem.io.renders.gyroscope_marker`).
     """
     grid = _read(source, grids)
     name = f"mode_{mode}"
@@ -263,7 +328,14 @@ def render_mode(
     return _plot(
         grid, u, np.linalg.norm(u, axis=1), "displacement (normalised)", title, png, scale,
         camera, lambda s, drawn: f"largest displacement drawn as {drawn * 1e3:.3g} mm", canvas,
+        _marker_of(marker, name),
     )  # fmt: skip
+
+
+def _marker_of(marker: dict[str, Any] | None, field: str):
+    if not marker or field not in marker.get("displacements", {}):
+        return None
+    return (marker["position"], marker["displacements"][field], marker["label"])
 
 
 def render_probe(
@@ -367,6 +439,7 @@ def render_jobs(
                     s = render_mode(
                         source, int(job["mode"]), job["png"], job.get("scale"),
                         job.get("camera"), job.get("frequency_hz"), **shared,
+                        marker=job.get("marker"),
                     )  # fmt: skip
                 else:
                     s = render_probe(

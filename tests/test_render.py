@@ -61,6 +61,17 @@ def test_run_renders_the_first_modes_into_non_blank_pngs(small_run: Path) -> Non
     assert not (small_run / "mode_3.png").exists()  # output.render_modes: 2
 
 
+def test_mode_pictures_mark_the_gyroscope(small_run: Path) -> None:
+    """The gyroscope is a red sphere with its label: red pixels (no other colour of the
+    picture is red: viridis, greys and black text)."""
+    from PIL import Image
+
+    with Image.open(small_run / "mode_1.png") as im:
+        a = np.asarray(im.convert("RGB"), dtype=np.int16)
+    red = (a[..., 0] > 150) & (a[..., 1] < 90) & (a[..., 2] < 90)
+    assert red.mean() > 5e-4
+
+
 def test_render_command_re_renders_a_mode_and_a_probe(small_run: Path, tmp_path: Path, capsys):
     png = tmp_path / "m3.png"
     assert main(["render", str(small_run), "--mode", "3", "--camera", "xz", "--out", str(png)]) == 0
@@ -197,3 +208,59 @@ def test_html_report_is_self_contained_with_every_section(small_run: Path) -> No
     assert len(re.findall(r'src="data:image/png;base64,', text)) >= 2 + 2 + 3  # thumbs, modes,
     # Bode, levels, calibration; and the Table 3 layout's column headings
     assert "U_tip (mm) @ 40 Hz" in text and "Omega (deg/s) @ 1 Hz" in text
+
+
+def test_swept_sections_show_a_twist_as_a_twist() -> None:
+    """A beam along x with a W x t section: a rotation about the axis moves the two edges
+    of the section up and down by theta W/2 (a torsion), a rotation about y moves the top
+    and bottom faces along x (a tilt of the section), a translation moves all corners."""
+    from fem.elements.beam import local_frames
+    from fem.render import swept_sections
+
+    points = np.array([[0.0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]])
+    cells = np.array([[0, 1], [1, 2]])
+    frames = local_frames(points, cells, np.array([0.0, 1.0, 0.0]))
+    half = np.tile([0.01, 0.0005], (2, 1))  # W = 20 mm, t = 1 mm
+    zero = np.zeros((3, 3))
+    twist = zero.copy()
+    twist[2, 0] = 0.1  # rad about x at the tip node
+    shift = zero + [0.0, 0.0, 0.002]
+    corners, hexahedra, moved = swept_sections(
+        points, cells, frames, half, {"twist": (zero, twist), "shift": (shift, zero)}
+    )
+    assert corners.shape == (12, 3) and hexahedra.tolist() == [
+        [0, 1, 2, 3, 4, 5, 6, 7], [4, 5, 6, 7, 8, 9, 10, 11]
+    ]  # fmt: skip
+    tip = corners[8:]
+    assert sorted(set(np.round(tip[:, 1], 9))) == [-0.01, 0.01]  # the section's width
+    u = moved["twist"][8:]
+    assert u[:, 2] == pytest.approx(0.1 * tip[:, 1])  # u_z = theta_x y: one edge up, one down
+    assert u[:, 1] == pytest.approx(-0.1 * tip[:, 2])
+    assert np.all(moved["twist"][:8] == 0)
+    assert moved["shift"] == pytest.approx(np.tile([0.0, 0.0, 0.002], (12, 1)))
+
+
+def test_beam_pictures_are_the_swept_solid_with_the_base_and_the_gyroscope() -> None:
+    from fem.case import load_case
+    from fem.io.renders import picture_mesh
+    from fem.pipeline import analyse
+
+    case = load_case("cases/l35.yaml", ["mesh.element=beam", "harmonic=null"])
+    a = analyse(case)
+    mesh, marker = picture_mesh(case, a.model, a.modal, 3)
+    assert mesh["cell_type"] == "hexahedron" and mesh["cells"].shape == (a.model.mesh.n_cells, 8)
+    p = mesh["points"]
+    # the base block x in [-5, 0] mm, z in [0.25 - 10, 0.25] mm; the strip from x = 0
+    assert p[:, 0].min() == pytest.approx(-0.005) and p[:, 2].min() == pytest.approx(-0.00975)
+    assert p[:, 0].max() == pytest.approx(0.035) and np.ptp(p[:, 1]) == pytest.approx(0.020)
+    for i in range(3):
+        assert np.abs(mesh["point_data"][f"mode_{i + 1}"]).max() == pytest.approx(1.0)
+    # the gyroscope moves with the strip: in mode 1 (bending) as the section under it
+    assert marker["label"] == "gyroscope (5 g)"
+    node = int(a.model.mesh.node_sets["mass"][0])
+    under = mesh["point_data"]["mode_1"][4 * node : 4 * node + 4, 2]
+    assert marker["displacements"]["mode_1"][2] == pytest.approx(under.mean(), rel=1e-6)
+    solid = load_case("cases/l35.yaml", ["mesh.size=2.5 mm", "harmonic=null"])
+    b = analyse(solid)
+    mesh, marker = picture_mesh(solid, b.model, b.modal, 1)
+    assert mesh["cell_type"] == b.model.mesh.cell_type and marker is not None

@@ -157,7 +157,7 @@ def write_outputs(
         if renderings is not None:
             scratch.mkdir()
             stack.callback(shutil.rmtree, scratch, ignore_errors=True)
-            renderings.submit(analysis.model, modal, d, scratch, fields)
+            renderings.submit(analysis.model, modal, d, scratch)
         cols = {"mode": np.arange(1, k + 1), "frequency_hz": modal.frequencies_hz}
         for i, ax in enumerate("xyz"):
             cols[f"participation_{ax}_sqrt_kg"] = modal.participation[:, i]

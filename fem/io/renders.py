@@ -44,6 +44,61 @@ def mode_fields(model, modal) -> dict[str, np.ndarray]:
     return fields
 
 
+def picture_mesh(case, model, modal, n: int) -> tuple[dict, dict | None]:
+    """What the renderer draws for the first ``n`` modes: the mesh as arrays with the mode
+    vectors (the arguments of :func:`fem.render.grid_from_arrays`) and the gyroscope's
+    marker (:func:`fem.render.render_mode`; None without a point mass).
+
+    A solid model is its mesh with :func:`mode_fields`. A beam model is drawn as the
+    solid it stands for (:func:`fem.render.swept_sections`): the strip's W x t section and
+    the base column's Lb x Wb section swept along their axes and moved by the nodes'
+    translations and rotations, so the base block is drawn with the strip attached to it
+    and a twist shows as a twist. Each mode is scaled to a largest displacement of 1, the
+    marker's with the same factor."""
+    full = model.reduction.expand(modal.shapes[:, :n])
+    k = model.dofs_per_node
+    nodal = full[: k * model.mesh.n_nodes].reshape(model.mesh.n_nodes, k, n)
+    mesh = model.mesh
+    names = [f"mode_{i + 1}" for i in range(n)]
+    if k == 6 and mesh.cell_type == "line":
+        points, cells, moved = _beam_solid(case, mesh, nodal, names)
+        arrays = {"points": points, "cell_type": "hexahedron", "cells": cells}
+    else:
+        arrays = {"points": mesh.points, "cell_type": mesh.cell_type, "cells": mesh.cells}
+        moved = {name: nodal[:, :3, i] for i, name in enumerate(names)}
+    factors = {name: 1.0 / max(float(np.abs(u).max()), 1e-300) for name, u in moved.items()}
+    arrays["point_data"] = {name: u * factors[name] for name, u in moved.items()}
+    marker = None
+    pm = model.point_mass
+    if pm is not None:
+        ref = np.array([model.read(f"gyro_u{a}", modal.shapes[:, :n]) for a in "xyz"])
+        ref = ref.reshape(3, n)
+        marker = {
+            "position": np.asarray(pm.position, float),
+            "label": f"gyroscope ({pm.mass * 1e3:.3g} g)",
+            "displacements": {name: ref[:, i] * factors[name] for i, name in enumerate(names)},
+        }
+    return arrays, marker
+
+
+def _beam_solid(case, mesh, nodal: np.ndarray, names: list[str]):
+    """The beam model's swept solid: half sections (W/2, t/2) for the strip's cells and
+    (Wb/2, Lb/2) for the base column's (its local y' = y, z' = -x), the builder's
+    orientation vector for the frames."""
+    from fem.builders.beam import STRIP_ORIENTATION
+    from fem.elements.beam import local_frames
+    from fem.render import swept_sections
+
+    strip = case.geometry.cantilever
+    half = np.tile([strip.width / 2, strip.thickness / 2], (mesh.n_cells, 1))
+    base_cells = mesh.cell_sets.get("base", np.zeros(0, np.int64))
+    if base_cells.size and case.geometry.base is not None:
+        half[base_cells] = [case.geometry.base.width / 2, case.geometry.base.length / 2]
+    frames = local_frames(mesh.points, mesh.cells, np.asarray(STRIP_ORIENTATION))
+    fields = {name: (nodal[:, :3, i], nodal[:, 3:6, i]) for i, name in enumerate(names)}
+    return swept_sections(mesh.points, mesh.cells, frames, half, fields)
+
+
 class ModeRenderings:
     """A run's mode renderings: the worker, its jobs and the PNGs it made.
 
@@ -77,17 +132,11 @@ class ModeRenderings:
     def __exit__(self, exc_type, *exc) -> None:
         self.pool.close(abort=exc_type is not None)
 
-    def submit(
-        self, model, modal, directory: Path, scratch: Path, fields: dict[str, np.ndarray]
-    ) -> None:
-        """Send the worker its jobs: the first modes of ``fields`` (:func:`mode_fields`),
+    def submit(self, model, modal, directory: Path, scratch: Path) -> None:
+        """Send the worker its jobs: the first modes as :func:`picture_mesh` draws them,
         into ``directory``, thumbnails into ``scratch``; returns at once."""
         n = mode_count(self.case, modal.frequencies_hz.size)
-        mesh = model.mesh
-        shared = {
-            "points": mesh.points, "cell_type": mesh.cell_type, "cells": mesh.cells,
-            "point_data": {f"mode_{i + 1}": fields[f"mode_{i + 1}"] for i in range(n)},
-        }  # fmt: skip
+        shared, marker = picture_mesh(self.case, model, modal, n)
         self._pngs = [Path(directory) / f"mode_{i + 1}.png" for i in range(n)]
         jobs = [
             {
@@ -96,6 +145,7 @@ class ModeRenderings:
                 "mode": i + 1,
                 "png": str(png),
                 "frequency_hz": float(modal.frequencies_hz[i]),
+                "marker": marker,
                 "thumbnail": {"png": str(Path(scratch) / png.name), "width": THUMBNAIL_WIDTH},
             }
             for i, png in enumerate(self._pngs)
