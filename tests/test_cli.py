@@ -74,6 +74,10 @@ def test_vtu_files_carry_mode_frequencies_and_units_in_their_field_data(small_ru
     assert modes.field_data["frequencies_hz"] == pytest.approx(s["modal"]["frequencies_hz"])
     units = json.loads(bytes(modes.field_data["units"]).decode("utf-8"))
     assert set(units) == set(modes.point_data) and units["mode_1"].startswith("1 (")
+    assert modes.field_data["gyroscope_position_m"] == pytest.approx([0.017, 0.0, 0.00025])
+    assert modes.field_data["gyroscope_mass_kg"] == pytest.approx([0.001])
+    moved = modes.field_data["gyroscope_displacements"].reshape(-1, 3)
+    assert moved.shape == (4, 3) and 0.3 < np.abs(moved[0, 2]) <= 1.0  # mode 1: bending
     harmonic = meshio.read(out / "harmonic.vtu")
     probes = sorted({r["frequency_hz"] for r in s["harmonic"]["probes"]})
     assert sorted(harmonic.field_data["probe_frequencies_hz"]) == pytest.approx(probes)

@@ -64,18 +64,22 @@ def test_run_renders_the_first_modes_into_non_blank_pngs(small_run: Path) -> Non
 def test_mode_pictures_mark_the_gyroscope(small_run: Path) -> None:
     """The gyroscope is a red sphere with its label: red pixels (no other colour of the
     picture is red: viridis, greys and black text)."""
+    assert _red_fraction(small_run / "mode_1.png") > 5e-4
+
+
+def _red_fraction(png: Path) -> float:
     from PIL import Image
 
-    with Image.open(small_run / "mode_1.png") as im:
+    with Image.open(png) as im:
         a = np.asarray(im.convert("RGB"), dtype=np.int16)
-    red = (a[..., 0] > 150) & (a[..., 1] < 90) & (a[..., 2] < 90)
-    assert red.mean() > 5e-4
+    return float(((a[..., 0] > 150) & (a[..., 1] < 90) & (a[..., 2] < 90)).mean())
 
 
 def test_render_command_re_renders_a_mode_and_a_probe(small_run: Path, tmp_path: Path, capsys):
     png = tmp_path / "m3.png"
     assert main(["render", str(small_run), "--mode", "3", "--camera", "xz", "--out", str(png)]) == 0
     assert_not_blank(png)
+    assert _red_fraction(png) > 5e-4  # the gyroscope, from modes.vtu's field data
     assert main(["render", str(small_run), "--probe", "40 Hz", "--scale", "50"]) == 0
     assert_not_blank(small_run / "probe_40Hz.png")
     assert "probe_40Hz.png" in capsys.readouterr().out

@@ -48,12 +48,16 @@ def register(sub) -> None:
 
 
 def _point_data_names(vtu: Path) -> list[str]:
+    return list(_read_vtu(vtu).point_data)
+
+
+def _read_vtu(vtu: Path):
     import meshio
 
     from fem.errors import JerkfemError
 
     try:
-        return list(meshio.read(vtu).point_data)
+        return meshio.read(vtu)
     except Exception as exc:  # a damaged or foreign file
         raise JerkfemError(
             f"cannot read {str(vtu)!r} ({type(exc).__name__}); run the case again to rewrite it."
@@ -96,6 +100,7 @@ def nearest_probe(saved_hz, frequency_hz: float) -> float:
 def run(args) -> int:
     from fem.errors import CaseError, JerkfemError
     from fem.io.render_pool import render_once
+    from fem.io.renders import marker_from_field_data
     from fem.io.staging import add_to_manifest, staged_file, writing
     from fem.render import probe_fields
 
@@ -115,8 +120,9 @@ def run(args) -> int:
                 f"there is no modes.vtu in {str(d)!r}; run the case with output.vtu: true "
                 "(the default).",
             )
+        saved = _read_vtu(vtu)
         have = sorted(
-            int(n.split("_")[1]) for n in _point_data_names(vtu) if re.fullmatch(r"mode_\d+", n)
+            int(n.split("_")[1]) for n in saved.point_data if re.fullmatch(r"mode_\d+", n)
         )
         if mode not in have:
             raise CaseError(
@@ -127,7 +133,8 @@ def run(args) -> int:
                 else f"{str(vtu)!r} holds no mode shapes; run the case again.",
             )
         png = args.out or d / f"mode_{mode}.png"
-        job = {"kind": "mode", "vtu": vtu, "mode": mode, "png": png}
+        job = {"kind": "mode", "vtu": vtu, "mode": mode, "png": png,
+               "marker": marker_from_field_data(saved.field_data)}  # fmt: skip
     else:
         f = _probe_frequency(args.probe, d)
         vtu = d / "harmonic.vtu"

@@ -20,7 +20,7 @@ from fem import __version__
 from fem.constants import RAD_TO_DEG
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
-from fem.io.renders import ModeRenderings, mode_fields
+from fem.io.renders import ModeRenderings, mode_field_data, mode_fields
 from fem.io.report import markdown_report
 from fem.io.staging import write_text
 from fem.pipeline import Analysis
@@ -169,7 +169,7 @@ def write_outputs(
         if analysis.case.output.vtu:
             write_vtu(
                 d / "modes.vtu", analysis.model.mesh, fields,
-                {"frequencies_hz": modal.frequencies_hz},
+                mode_field_data(analysis.model, modal),
             )  # fmt: skip
         stages.lap("write modes")
         if analysis.harmonic is not None:

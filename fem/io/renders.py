@@ -44,6 +44,41 @@ def mode_fields(model, modal) -> dict[str, np.ndarray]:
     return fields
 
 
+def mode_field_data(model, modal) -> dict[str, np.ndarray]:
+    """``modes.vtu``'s field data: ``frequencies_hz`` and, with a point mass,
+    ``gyroscope_position_m`` (3) and ``gyroscope_displacements`` (modes x 3, each on the
+    scale of its ``mode_N`` vector of :func:`mode_fields`), from which ``jerkfem render``
+    marks the gyroscope."""
+    out = {"frequencies_hz": np.asarray(modal.frequencies_hz, float)}
+    pm = model.point_mass
+    if pm is not None:
+        shapes = model.node_displacements(modal.shapes)  # (n, 3, k)
+        factor = 1.0 / np.maximum(np.abs(shapes).max(axis=(0, 1)), 1e-300)
+        ref = np.array([model.read(f"gyro_u{a}", modal.shapes) for a in "xyz"]).reshape(3, -1)
+        out["gyroscope_mass_kg"] = np.array([pm.mass])
+        out["gyroscope_position_m"] = np.asarray(pm.position, float)
+        out["gyroscope_displacements"] = (ref * factor).T
+    return out
+
+
+def marker_from_field_data(field_data) -> dict | None:
+    """The gyroscope's marker (:func:`fem.render.render_mode`) from a modes.vtu's field
+    data (:func:`mode_field_data`; None when it has none)."""
+    if "gyroscope_position_m" not in field_data or "gyroscope_displacements" not in field_data:
+        return None
+    moved = np.asarray(field_data["gyroscope_displacements"], float).reshape(-1, 3)
+    mass = np.asarray(field_data.get("gyroscope_mass_kg", []), float).ravel()
+    return {
+        "position": np.asarray(field_data["gyroscope_position_m"], float).ravel()[:3],
+        "label": _gyroscope_label(float(mass[0]) if mass.size else None),
+        "displacements": {f"mode_{i + 1}": u for i, u in enumerate(moved)},
+    }
+
+
+def _gyroscope_label(mass_kg: float | None) -> str:
+    return "gyroscope" if mass_kg is None else f"gyroscope ({mass_kg * 1e3:.3g} g)"
+
+
 def picture_mesh(case, model, modal, n: int) -> tuple[dict, dict | None]:
     """What the renderer draws for the first ``n`` modes: the mesh as arrays with the mode
     vectors (the arguments of :func:`fem.render.grid_from_arrays`) and the gyroscope's
@@ -75,7 +110,7 @@ def picture_mesh(case, model, modal, n: int) -> tuple[dict, dict | None]:
         ref = ref.reshape(3, n)
         marker = {
             "position": np.asarray(pm.position, float),
-            "label": f"gyroscope ({pm.mass * 1e3:.3g} g)",
+            "label": _gyroscope_label(pm.mass),
             "displacements": {name: ref[:, i] * factors[name] for i, name in enumerate(names)},
         }
     return arrays, marker
