@@ -96,7 +96,7 @@ _SECTION_CORNERS = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
 def swept_sections(
     points: np.ndarray,
     cells: np.ndarray,
-    frames: np.ndarray,
+    orientation: np.ndarray,
     half_sizes: np.ndarray,
     fields: dict[str, tuple[np.ndarray, np.ndarray]],
 ) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
@@ -107,12 +107,20 @@ def swept_sections(
     twist of the section shows as the strip's edges rising on one side and sinking on
     the other, not as a tilt of a line.
 
-    ``frames`` (n_cells, 3, 3): rows x', y', z' of each cell (:func:`fem.elements.beam.
-    local_frames`); ``half_sizes`` (n_cells, 2): half the section along y' and z';
-    ``fields``: name -> (u (n, 3), theta (n, 3)) per node. A node takes the section of a
-    cell it ends (the cells meeting at a node share their section: one part). Returns
-    (corner points (4 n, 3), hexahedra (n_cells, 8), name -> corner displacements).
+    ``orientation`` (3,): the vector v in each cell's local x'-y' plane (the beam
+    elements' convention, :func:`fem.elements.beam.local_frames`: z' = x' x v, y' = z' x
+    x'); ``half_sizes`` (n_cells, 2): half the section along y' and z'; ``fields``: name
+    -> (u (n, 3), theta (n, 3)) per node. A node takes the section of a cell it ends (the
+    cells meeting at a node share their section: one part). Returns (corner points
+    (4 n, 3), hexahedra (n_cells, 8), name -> corner displacements (4 n, 3)).
     """
+    points = np.asarray(points, float)
+    cells = np.asarray(cells, np.int64)
+    ex = points[cells[:, 1]] - points[cells[:, 0]]
+    ex /= np.linalg.norm(ex, axis=1)[:, None]
+    ez = np.cross(ex, np.asarray(orientation, float))
+    ez /= np.linalg.norm(ez, axis=1)[:, None]
+    frames = np.stack([ex, np.cross(ez, ex), ez], axis=1)
     points = np.asarray(points, float)
     cells = np.asarray(cells, np.int64)
     n = points.shape[0]
@@ -321,6 +329,14 @@ def render_mode(
         have = sorted(int(k.split("_")[1]) for k in grid.point_data if re.fullmatch(r"mode_\d+", k))
         raise KeyError(f"no {name} in {_what(source)}; it has modes {have}")
     u = np.asarray(grid.point_data[name], dtype=float)
+    swept = _swept_beam(grid, mode, u)
+    if swept is not None:  # a beam model's modes.vtu: drawn as its swept sections,
+        grid, corners = swept, np.asarray(swept.point_data[name], float)
+        factor = 1.0 / max(float(np.abs(corners).max()), 1e-300)  # scaled to a largest 1
+        u = corners * factor
+        if marker and name in marker.get("displacements", {}):
+            moved = {name: np.asarray(marker["displacements"][name], float) * factor}
+            marker = {**marker, "displacements": moved}
     f = frequency_hz
     if f is None and isinstance(source, (str, os.PathLike)):
         f = mode_frequencies(source).get(mode)
@@ -330,6 +346,28 @@ def render_mode(
         camera, lambda s, drawn: f"largest displacement drawn as {drawn * 1e3:.3g} mm", canvas,
         _marker_of(marker, name),
     )  # fmt: skip
+
+
+def _swept_beam(grid, mode: int, u: np.ndarray):
+    """The solid of :func:`swept_sections` for a beam model's line grid whose file holds
+    the sections (field data ``beam_section_half_sizes_m``, ``beam_orientation``) and the
+    mode's rotations (``rotation_N``); None for any other grid."""
+    data = getattr(grid, "field_data", {})
+    rotation = f"rotation_{mode}"
+    if _is_volume(grid) or rotation not in grid.point_data:
+        return None
+    if "beam_section_half_sizes_m" not in data or "beam_orientation" not in data:
+        return None
+    cells = np.asarray(grid.cells_dict.get(3, np.zeros((0, 2))), np.int64)  # VTK_LINE
+    half = np.asarray(data["beam_section_half_sizes_m"], float).reshape(-1, 2)
+    if cells.shape[0] != half.shape[0] or cells.shape[0] != grid.n_cells:
+        return None
+    theta = np.asarray(grid.point_data[rotation], float)
+    corners, hexahedra, moved = swept_sections(
+        np.asarray(grid.points, float), cells, np.asarray(data["beam_orientation"], float),
+        half, {f"mode_{mode}": (u, theta)},
+    )  # fmt: skip
+    return grid_from_arrays(corners, "hexahedron", hexahedra, moved)
 
 
 def _marker_of(marker: dict[str, Any] | None, field: str):

@@ -218,19 +218,17 @@ def test_swept_sections_show_a_twist_as_a_twist() -> None:
     """A beam along x with a W x t section: a rotation about the axis moves the two edges
     of the section up and down by theta W/2 (a torsion), a rotation about y moves the top
     and bottom faces along x (a tilt of the section), a translation moves all corners."""
-    from fem.elements.beam import local_frames
     from fem.render import swept_sections
 
     points = np.array([[0.0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]])
     cells = np.array([[0, 1], [1, 2]])
-    frames = local_frames(points, cells, np.array([0.0, 1.0, 0.0]))
     half = np.tile([0.01, 0.0005], (2, 1))  # W = 20 mm, t = 1 mm
     zero = np.zeros((3, 3))
     twist = zero.copy()
     twist[2, 0] = 0.1  # rad about x at the tip node
     shift = zero + [0.0, 0.0, 0.002]
     corners, hexahedra, moved = swept_sections(
-        points, cells, frames, half, {"twist": (zero, twist), "shift": (shift, zero)}
+        points, cells, [0.0, 1.0, 0.0], half, {"twist": (zero, twist), "shift": (shift, zero)}
     )
     assert corners.shape == (12, 3) and hexahedra.tolist() == [
         [0, 1, 2, 3, 4, 5, 6, 7], [4, 5, 6, 7, 8, 9, 10, 11]
@@ -268,3 +266,29 @@ def test_beam_pictures_are_the_swept_solid_with_the_base_and_the_gyroscope() -> 
     b = analyse(solid)
     mesh, marker = picture_mesh(solid, b.model, b.modal, 1)
     assert mesh["cell_type"] == b.model.mesh.cell_type and marker is not None
+
+
+def test_render_command_draws_a_beam_run_as_its_swept_sections(tmp_path: Path) -> None:
+    """modes.vtu of a beam run holds the rotations and the sections: the re-rendered
+    torsion mode (mode 2 of the L-35 beam model) twists the strip's section, one edge up
+    and the other down at the tip."""
+    import pyvista as pv
+
+    from fem.render import _swept_beam
+
+    out = tmp_path / "beam"
+    argv = ["cases/l35.yaml", "--set", "mesh.element=beam", "--set", "harmonic=null"]
+    assert main(["run", *argv, "--set", "output.render=false", "--out", str(out)]) == 0
+    grid = pv.read(out / "modes.vtu")
+    assert {"rotation_1", "rotation_2"} <= set(grid.point_data)
+    u = np.asarray(grid.point_data["mode_2"])
+    solid = _swept_beam(grid, 2, u)
+    assert solid is not None and solid.n_cells == grid.n_cells
+    assert set(np.unique(solid.celltypes)) == {pv.CellType.HEXAHEDRON}
+    p, d = np.asarray(solid.points), np.asarray(solid.point_data["mode_2"])
+    tip = np.isclose(p[:, 0], 0.035)
+    left, right = tip & (p[:, 1] < 0), tip & (p[:, 1] > 0)
+    assert np.sign(d[left, 2].mean()) == -np.sign(d[right, 2].mean())
+    assert abs(d[left, 2].mean() + d[right, 2].mean()) < 0.05 * abs(d[left, 2].mean())
+    assert main(["render", str(out), "--mode", "2"]) == 0
+    assert_not_blank(out / "mode_2.png")

@@ -64,6 +64,7 @@ def write_csv(path: Path, columns: Mapping[str, Sequence]) -> None:
 #: units of the point-data arrays jerkfem writes, by name (the first pattern matching)
 UNITS = (
     (re.compile(r"mode_\d+$"), "1 (mode shape scaled to a largest component of 1)"),
+    (re.compile(r"rotation_\d+$"), "rad (on the scale of the mode_N of the same number)"),
     (re.compile(r".*_phase_deg$"), "deg"),
     (re.compile(r"u_per_G_.*"), "m per G of base acceleration (complex amplitude parts)"),
     (re.compile(r"(displacement|u)$"), "m"),

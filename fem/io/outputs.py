@@ -169,7 +169,7 @@ def write_outputs(
         if analysis.case.output.vtu:
             write_vtu(
                 d / "modes.vtu", analysis.model.mesh, fields,
-                mode_field_data(analysis.model, modal),
+                mode_field_data(analysis.model, modal, analysis.case),
             )  # fmt: skip
         stages.lap("write modes")
         if analysis.harmonic is not None:

@@ -35,21 +35,37 @@ def mode_count(case, modes: int | None = None) -> int:
 
 
 def mode_fields(model, modal) -> dict[str, np.ndarray]:
-    """``modes.vtu``'s point vectors: ``mode_1`` ... each scaled to a largest component 1."""
-    shapes = model.node_displacements(modal.shapes)  # (n, 3, k)
+    """``modes.vtu``'s point vectors: ``mode_1`` ... each scaled to a largest component 1;
+    for a beam model (6 DOFs per node) ``rotation_1`` ... too, the nodes' rotations (rad)
+    on the same scale as their mode's translations."""
+    k = model.dofs_per_node
+    full = model.reduction.expand(modal.shapes)
+    nodal = full[: k * model.mesh.n_nodes].reshape(model.mesh.n_nodes, k, -1)
     fields = {}
-    for i in range(shapes.shape[2]):
-        u = shapes[:, :, i]
-        fields[f"mode_{i + 1}"] = u / max(np.abs(u).max(), 1e-300)
+    for i in range(nodal.shape[2]):
+        u = nodal[:, :3, i]
+        factor = 1.0 / max(np.abs(u).max(), 1e-300)
+        fields[f"mode_{i + 1}"] = u * factor
+    if k == 6:
+        for i in range(nodal.shape[2]):
+            factor = 1.0 / max(np.abs(nodal[:, :3, i]).max(), 1e-300)
+            fields[f"rotation_{i + 1}"] = nodal[:, 3:6, i] * factor
     return fields
 
 
-def mode_field_data(model, modal) -> dict[str, np.ndarray]:
-    """``modes.vtu``'s field data: ``frequencies_hz`` and, with a point mass,
-    ``gyroscope_position_m`` (3) and ``gyroscope_displacements`` (modes x 3, each on the
-    scale of its ``mode_N`` vector of :func:`mode_fields`), from which ``jerkfem render``
-    marks the gyroscope."""
+def mode_field_data(model, modal, case=None) -> dict[str, np.ndarray]:
+    """``modes.vtu``'s field data: ``frequencies_hz``; with a point mass
+    ``gyroscope_mass_kg``, ``gyroscope_position_m`` (3) and ``gyroscope_displacements``
+    (modes x 3, each on the scale of its ``mode_N`` vector of :func:`mode_fields`), from
+    which ``jerkfem render`` marks the gyroscope; for a beam model (with ``case``)
+    ``beam_section_half_sizes_m`` (cells x 2, along local y', z') and ``beam_orientation``
+    (3), from which it draws the swept sections (:func:`fem.render.swept_sections`)."""
     out = {"frequencies_hz": np.asarray(modal.frequencies_hz, float)}
+    if case is not None and model.dofs_per_node == 6 and model.mesh.cell_type == "line":
+        from fem.builders.beam import STRIP_ORIENTATION
+
+        out["beam_section_half_sizes_m"] = beam_half_sections(case, model.mesh)
+        out["beam_orientation"] = np.asarray(STRIP_ORIENTATION, float)
     pm = model.point_mass
     if pm is not None:
         shapes = model.node_displacements(modal.shapes)  # (n, 3, k)
@@ -121,17 +137,22 @@ def _beam_solid(case, mesh, nodal: np.ndarray, names: list[str]):
     (Wb/2, Lb/2) for the base column's (its local y' = y, z' = -x), the builder's
     orientation vector for the frames."""
     from fem.builders.beam import STRIP_ORIENTATION
-    from fem.elements.beam import local_frames
     from fem.render import swept_sections
 
+    fields = {name: (nodal[:, :3, i], nodal[:, 3:6, i]) for i, name in enumerate(names)}
+    half = beam_half_sections(case, mesh)
+    return swept_sections(mesh.points, mesh.cells, STRIP_ORIENTATION, half, fields)
+
+
+def beam_half_sections(case, mesh) -> np.ndarray:
+    """(n_cells, 2) half sections of the beam model's cells along local y', z': the
+    strip's (W/2, t/2), the base column's (Wb/2, Lb/2) (see :mod:`fem.builders.beam`)."""
     strip = case.geometry.cantilever
     half = np.tile([strip.width / 2, strip.thickness / 2], (mesh.n_cells, 1))
     base_cells = mesh.cell_sets.get("base", np.zeros(0, np.int64))
     if base_cells.size and case.geometry.base is not None:
         half[base_cells] = [case.geometry.base.width / 2, case.geometry.base.length / 2]
-    frames = local_frames(mesh.points, mesh.cells, np.asarray(STRIP_ORIENTATION))
-    fields = {name: (nodal[:, :3, i], nodal[:, 3:6, i]) for i, name in enumerate(names)}
-    return swept_sections(mesh.points, mesh.cells, frames, half, fields)
+    return half
 
 
 class ModeRenderings:
