@@ -35,6 +35,8 @@ WINDOW = (1200, 800)
 BACKGROUND = "white"
 #: the largest displacement is drawn as this fraction of the model's bounding-box diagonal
 DEFORMATION_FRACTION = 0.12
+#: the texts' distance from the picture's edges, a fraction of its size
+MARGIN = 0.02
 _PROBE_FIELD = re.compile(r"u_per_G_(.+)Hz_real$")
 
 __all__ = [
@@ -254,10 +256,16 @@ def _plot(
         )  # fmt: skip
         if marker is not None:
             _add_marker(plotter, marker, scale, size)
-        plotter.add_text(title, position="upper_left", font_size=12, color="black")
+        # the texts a margin away from the picture's edges (the corner positions touch them)
         plotter.add_text(
-            note(scale, scale * umax), position="upper_right", font_size=9, color="#4d4d4d"
-        )
+            title, position=(MARGIN, 1.0 - MARGIN - 0.035), viewport=True, font_size=12,
+            color="black",
+        )  # fmt: skip
+        corner = plotter.add_text(
+            note(scale, scale * umax), position=(1.0 - MARGIN, 1.0 - MARGIN - 0.025),
+            viewport=True, font_size=9, color="#4d4d4d",
+        )  # fmt: skip
+        corner.GetTextProperty().SetJustificationToRight()
         if camera == "iso":  # from the -y side, x to the right, a little from above
             plotter.view_vector((0.55, -1.4, 0.85), viewup=(0.0, 0.0, 1.0))
         else:  # along an axis: a parallel projection, like a drawing
