@@ -172,11 +172,9 @@ case = load_case(sys.argv[2], sys.argv[3:])
 an = analyse(case)
 from fem import plot
 OFF
-h, d = an.harmonic, sys.argv[1]
+d = sys.argv[1]
 t0 = time.perf_counter()
-plot.bode(f"{d}/bode.png", h, an.modal.frequencies_hz, case.sensor.band_hz)
-plot.levels(f"{d}/levels.png", h)
-plot.calibration(f"{d}/calibration.png", h.calibration)
+plot.figures(d, an)
 print(time.perf_counter() - t0)
 """
 _EXIT = """
