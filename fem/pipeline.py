@@ -413,6 +413,7 @@ def harmonic_sweep(
         theta = complex(model.read(names[1], q))
         omega_amp = 2 * np.pi * f * abs(theta) * RAD_TO_DEG
         probe_fields[f] = model.node_displacements(q) * G_ACCEL
+        at = sensitivities(np.array([f]), np.array([theta]), gyro_mV)  # S_a, S_j there
         for level in levels:
             probe_rows.append(
                 {
@@ -422,6 +423,10 @@ def harmonic_sweep(
                     "tip_deflection_mm": tip_amp * level * 1e3,
                     "angular_velocity_deg_s": omega_amp * level,
                     "rotation_deg": abs(theta) * level * RAD_TO_DEG,
+                    "S_a_deg_s_per_G": float(at.S_a_deg_s_per_G[0]),
+                    "S_j_deg_s_per_G_s": float(at.S_j_deg_s_per_G_s[0]),
+                    "S_a_mV_per_G": float(at.S_a_mV_per_G[0]),
+                    "S_j_mV_per_G_s": float(at.S_j_mV_per_G_s[0]),
                 }
             )
     return HarmonicResult(

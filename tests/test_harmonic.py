@@ -165,8 +165,8 @@ def test_the_band_sensitivity_does_not_depend_on_the_sweep_points(beam_sweeps):
 
 
 def test_probe_frequencies_are_points_of_the_sweep(beam_sweeps):
-    """77.7 Hz is on neither grid: it becomes a row of frf.csv, whose angular velocity
-    there equals the probe's (same transfer function, same frequency)."""
+    """77.7 Hz is on neither grid: it becomes a row of frf.csv, whose angular velocity,
+    S_a and S_j there equal the probe's (same transfer function, same frequency)."""
     from fem.constants import RAD_TO_DEG
 
     for h in beam_sweeps.values():
@@ -176,6 +176,10 @@ def test_probe_frequencies_are_points_of_the_sweep(beam_sweeps):
             omega = 2 * np.pi * h.freq_hz[i] * abs(h.theta_per_accel[i]) * RAD_TO_DEG
             level = row["acceleration_g"] * 9.80665
             assert omega * level == pytest.approx(row["angular_velocity_deg_s"], rel=1e-9)
+            s = h.sensitivity  # S_a and S_j at the probe: frf.csv's row there
+            assert row["S_j_deg_s_per_G_s"] == pytest.approx(s.S_j_deg_s_per_G_s[i], rel=1e-9)
+            assert row["S_a_deg_s_per_G"] == pytest.approx(s.S_a_deg_s_per_G[i], rel=1e-9)
+            assert row["S_j_mV_per_G_s"] == pytest.approx(5 * row["S_j_deg_s_per_G_s"])
 
 
 def test_the_band_sensitivity_agrees_between_methods(beam_sweeps):

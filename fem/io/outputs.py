@@ -89,6 +89,9 @@ def summary(analysis: Analysis, case_sha256: str) -> dict:
                         "acceleration_g",
                         "tip_deflection_mm",
                         "angular_velocity_deg_s",
+                        "S_a_deg_s_per_G",
+                        "S_j_deg_s_per_G_s",
+                        "S_j_mV_per_G_s",
                     )
                 }  # fmt: skip
                 for r in h.probes
