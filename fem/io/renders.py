@@ -41,15 +41,10 @@ def mode_fields(model, modal) -> dict[str, np.ndarray]:
     k = model.dofs_per_node
     full = model.reduction.expand(modal.shapes)
     nodal = full[: k * model.mesh.n_nodes].reshape(model.mesh.n_nodes, k, -1)
-    fields = {}
-    for i in range(nodal.shape[2]):
-        u = nodal[:, :3, i]
-        factor = 1.0 / max(np.abs(u).max(), 1e-300)
-        fields[f"mode_{i + 1}"] = u * factor
+    factors = 1.0 / np.maximum(np.abs(nodal[:, :3]).max(axis=(0, 1)), 1e-300)
+    fields = {f"mode_{i + 1}": nodal[:, :3, i] * f for i, f in enumerate(factors)}
     if k == 6:
-        for i in range(nodal.shape[2]):
-            factor = 1.0 / max(np.abs(nodal[:, :3, i]).max(), 1e-300)
-            fields[f"rotation_{i + 1}"] = nodal[:, 3:6, i] * factor
+        fields.update({f"rotation_{i + 1}": nodal[:, 3:6, i] * f for i, f in enumerate(factors)})
     return fields
 
 
