@@ -109,3 +109,14 @@ def test_calibration_writes_the_fit_intercept_and_r_squared(beam, tmp_path: Path
     fit = next(ln for ln in fig.axes[0].get_lines() if ln.get_label() == "least-squares fit")
     x, y = fit.get_data()
     assert y == pytest.approx(c.slope_mV_per_G_s * x + c.intercept_mV)
+
+
+def test_a_range_within_the_zoom_is_drawn_there(beam, tmp_path: Path) -> None:
+    """A 20 deg/s gyroscope (the 2 G curve reaches 21 deg/s at 40 Hz): the range is a line
+    in the zoom too, and the over-range span starts just below the band's top."""
+    fig = plot.levels(tmp_path / "l.png", beam.harmonic, (0.1, 40.0), 20.0)
+    zoom = fig.axes[3]
+    flat = [ln for ln in zoom.get_lines() if tuple(ln.get_ydata()) == (20.0, 20.0)]
+    assert len(flat) == 1 and zoom.get_ylim()[1] >= 20.0
+    over = next(t for t in fig.axes[2].get_legend_handles_labels()[1] if t.startswith("over"))
+    assert 30.0 < float(over.split(": ")[1].split("-")[0]) < 40.0
