@@ -35,6 +35,8 @@ WINDOW = (1200, 800)
 BACKGROUND = "white"
 #: the largest displacement is drawn as this fraction of the model's bounding-box diagonal
 DEFORMATION_FRACTION = 0.12
+#: the texts' distance from the picture's edges, a fraction of its size
+MARGIN = 0.02
 _PROBE_FIELD = re.compile(r"u_per_G_(.+)Hz_real$")
 
 __all__ = [
@@ -87,6 +89,57 @@ def _peak_phase(u: np.ndarray) -> np.ndarray:
     aa, bb, ab = float((a * a).sum()), float((b * b).sum()), float((a * b).sum())
     phi = 0.5 * np.arctan2(-2.0 * ab, aa - bb)
     return a * np.cos(phi) - b * np.sin(phi)
+
+
+#: the corners of a rectangular section in its local (y', z') axes, counter-clockwise
+_SECTION_CORNERS = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
+
+
+def swept_sections(
+    points: np.ndarray,
+    cells: np.ndarray,
+    orientation: np.ndarray,
+    half_sizes: np.ndarray,
+    fields: dict[str, tuple[np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """A beam model as the solid it stands for: each line cell's rectangular section swept
+    along its axis, one hexahedron per cell, and each field's displacement of the section
+    corners from the node's translation ``u`` and rotation ``theta`` (small rotations:
+    u + theta x r, the section rigid in its plane, as the beam element assumes). So a
+    twist of the section shows as the strip's edges rising on one side and sinking on
+    the other, not as a tilt of a line.
+
+    ``orientation`` (3,): the vector v in each cell's local x'-y' plane (the beam
+    elements' convention, :func:`fem.elements.beam.local_frames`: z' = x' x v, y' = z' x
+    x'); ``half_sizes`` (n_cells, 2): half the section along y' and z'; ``fields``: name
+    -> (u (n, 3), theta (n, 3)) per node. A node takes the section of a cell it ends (the
+    cells meeting at a node share their section: one part). Returns (corner points
+    (4 n, 3), hexahedra (n_cells, 8), name -> corner displacements (4 n, 3)).
+    """
+    points = np.asarray(points, float)
+    cells = np.asarray(cells, np.int64)
+    ex = points[cells[:, 1]] - points[cells[:, 0]]
+    ex /= np.linalg.norm(ex, axis=1)[:, None]
+    ez = np.cross(ex, np.asarray(orientation, float))
+    ez /= np.linalg.norm(ez, axis=1)[:, None]
+    frames = np.stack([ex, np.cross(ez, ex), ez], axis=1)
+    points = np.asarray(points, float)
+    cells = np.asarray(cells, np.int64)
+    n = points.shape[0]
+    axes = np.zeros((n, 2, 3))  # each node's (y', z') unit vectors times the half sizes
+    scaled = np.asarray(frames, float)[:, 1:, :] * np.asarray(half_sizes, float)[:, :, None]
+    for end in (1, 0):
+        axes[cells[:, end]] = scaled
+    offsets = np.einsum("ca,nad->ncd", _SECTION_CORNERS, axes)  # (n, 4, 3)
+    corners = (points[:, None, :] + offsets).reshape(-1, 3)
+    hexahedra = np.concatenate(
+        [4 * cells[:, :1] + np.arange(4), 4 * cells[:, 1:] + np.arange(4)], 1
+    )
+    moved = {
+        name: (u[:, None, :] + np.cross(theta[:, None, :], offsets)).reshape(-1, 3)
+        for name, (u, theta) in fields.items()
+    }
+    return corners, hexahedra, moved
 
 
 # --------------------------------------------------------------------------- drawing
@@ -150,13 +203,15 @@ def _plot(
     camera: str | None,
     note: Callable[[float, float], str],
     canvas: _Canvas | None = None,
+    marker: tuple[np.ndarray, np.ndarray, str] | None = None,
 ) -> float:
     """Draw ``grid`` deformed by ``scale * displacement`` coloured by ``colour``; write
     ``png`` (atomically; ``None``: none, a warm-up). ``note(scale, largest drawn displacement
     in m)`` is the line about the scale in the upper right corner. Returns the scale used.
 
     ``canvas`` is reused and left open; without one a plotter is made for this picture
-    and closed."""
+    and closed. ``marker`` (position, displacement on the scale of ``displacement``,
+    label): a point drawn as a red sphere where it moves to, labelled (the gyroscope)."""
     camera = camera or "iso"
     if camera not in CAMERAS:
         raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {camera!r}")
@@ -199,10 +254,18 @@ def _plot(
                 "title_font_size": 16, "label_font_size": 14, "fmt": "%.3g",
             },
         )  # fmt: skip
-        plotter.add_text(title, position="upper_left", font_size=12, color="black")
+        if marker is not None:
+            _add_marker(plotter, marker, scale, size)
+        # the texts a margin away from the picture's edges (the corner positions touch them)
         plotter.add_text(
-            note(scale, scale * umax), position="upper_right", font_size=9, color="#4d4d4d"
-        )
+            title, position=(MARGIN, 1.0 - MARGIN - 0.035), viewport=True, font_size=12,
+            color="black",
+        )  # fmt: skip
+        corner = plotter.add_text(
+            note(scale, scale * umax), position=(1.0 - MARGIN, 1.0 - MARGIN - 0.025),
+            viewport=True, font_size=9, color="#4d4d4d",
+        )  # fmt: skip
+        corner.GetTextProperty().SetJustificationToRight()
         if camera == "iso":  # from the -y side, x to the right, a little from above
             plotter.view_vector((0.55, -1.4, 0.85), viewup=(0.0, 0.0, 1.0))
         else:  # along an axis: a parallel projection, like a drawing
@@ -220,6 +283,21 @@ def _plot(
         if own:
             canvas.close()
     return scale
+
+
+def _add_marker(plotter, marker, scale: float, size: float) -> None:
+    """The marked point (the gyroscope) as a red sphere at its deformed position, with a
+    label beside it."""
+    import pyvista as pv
+
+    position, displacement, label = marker
+    centre = np.asarray(position, float) + scale * np.asarray(displacement, float)
+    plotter.add_mesh(pv.Sphere(radius=0.025 * size, center=centre), color="#d62728")
+    plotter.add_point_labels(
+        (centre + [0.0, 0.0, 0.07 * size])[None, :], [label], font_size=14,
+        text_color="#a01010", shape_color="white", shape_opacity=0.7, show_points=False,
+        always_visible=True,
+    )  # fmt: skip
 
 
 def _is_volume(grid) -> bool:
@@ -240,6 +318,7 @@ def render_mode(
     *,
     canvas: _Canvas | None = None,
     grids: dict[str, Any] | None = None,
+    marker: dict[str, Any] | None = None,
 ) -> float:
     """Render mode ``mode`` (1-based) of ``source`` (``modes.vtu``, or a grid with point
     vectors ``mode_N``) into ``png``; returns the scale.
@@ -249,6 +328,8 @@ def render_mode(
     ``frequency_hz`` or the ``modes.csv`` next to the VTU file. Renders in this process:
     use :mod:`fem.io.render_pool` where a missing OpenGL could crash it. ``canvas`` and
     ``grids`` (a cache of the meshes read, by path) let many calls share one plotter.
+    ``marker``: ``{"position": xyz, "label": text, "displacements": {"mode_N": xyz}}``, a
+    point drawn where it moves (the gyroscope, see :func:`fem.io.renders.gyroscope_marker`).
     """
     grid = _read(source, grids)
     name = f"mode_{mode}"
@@ -256,6 +337,14 @@ def render_mode(
         have = sorted(int(k.split("_")[1]) for k in grid.point_data if re.fullmatch(r"mode_\d+", k))
         raise KeyError(f"no {name} in {_what(source)}; it has modes {have}")
     u = np.asarray(grid.point_data[name], dtype=float)
+    swept = _swept_beam(grid, mode, u)
+    if swept is not None:  # a beam model's modes.vtu: drawn as its swept sections,
+        grid, corners = swept, np.asarray(swept.point_data[name], float)
+        factor = 1.0 / max(float(np.abs(corners).max()), 1e-300)  # scaled to a largest 1
+        u = corners * factor
+        if marker and name in marker.get("displacements", {}):
+            moved = {name: np.asarray(marker["displacements"][name], float) * factor}
+            marker = {**marker, "displacements": moved}
     f = frequency_hz
     if f is None and isinstance(source, (str, os.PathLike)):
         f = mode_frequencies(source).get(mode)
@@ -263,7 +352,36 @@ def render_mode(
     return _plot(
         grid, u, np.linalg.norm(u, axis=1), "displacement (normalised)", title, png, scale,
         camera, lambda s, drawn: f"largest displacement drawn as {drawn * 1e3:.3g} mm", canvas,
+        _marker_of(marker, name),
     )  # fmt: skip
+
+
+def _swept_beam(grid, mode: int, u: np.ndarray):
+    """The solid of :func:`swept_sections` for a beam model's line grid whose file holds
+    the sections (field data ``beam_section_half_sizes_m``, ``beam_orientation``) and the
+    mode's rotations (``rotation_N``); None for any other grid."""
+    data = getattr(grid, "field_data", {})
+    rotation = f"rotation_{mode}"
+    if _is_volume(grid) or rotation not in grid.point_data:
+        return None
+    if "beam_section_half_sizes_m" not in data or "beam_orientation" not in data:
+        return None
+    cells = np.asarray(grid.cells_dict.get(3, np.zeros((0, 2))), np.int64)  # VTK_LINE
+    half = np.asarray(data["beam_section_half_sizes_m"], float).reshape(-1, 2)
+    if cells.shape[0] != half.shape[0] or cells.shape[0] != grid.n_cells:
+        return None
+    theta = np.asarray(grid.point_data[rotation], float)
+    corners, hexahedra, moved = swept_sections(
+        np.asarray(grid.points, float), cells, np.asarray(data["beam_orientation"], float),
+        half, {f"mode_{mode}": (u, theta)},
+    )  # fmt: skip
+    return grid_from_arrays(corners, "hexahedron", hexahedra, moved)
+
+
+def _marker_of(marker: dict[str, Any] | None, field: str):
+    if not marker or field not in marker.get("displacements", {}):
+        return None
+    return (marker["position"], marker["displacements"][field], marker["label"])
 
 
 def render_probe(
@@ -367,6 +485,7 @@ def render_jobs(
                     s = render_mode(
                         source, int(job["mode"]), job["png"], job.get("scale"),
                         job.get("camera"), job.get("frequency_hz"), **shared,
+                        marker=job.get("marker"),
                     )  # fmt: skip
                 else:
                     s = render_probe(

@@ -30,7 +30,7 @@ def test_run_writes_the_contracted_files_and_keys(small_run):
     code, _, out = small_run
     assert code == 0
     for name in ["summary.json", "modes.csv", "modes.vtu", "frf.csv", "probes.csv",
-                 "calibration.csv", "harmonic.vtu", "bode.png", "levels.png",
+                 "calibration.csv", "harmonic.vtu", "bode.png", "levels.png", "electrical.png",
                  "calibration.png", "report.md"]:  # fmt: skip
         assert (out / name).is_file(), name
     s = json.loads((out / "summary.json").read_text())
@@ -63,6 +63,29 @@ def test_modes_vtu_holds_one_vector_per_mode(small_run):
     assert [k for k in m.point_data] == [f"mode_{i}" for i in range(1, 5)]
     assert m.point_data["mode_1"].shape == (m.points.shape[0], 3)
     assert np.abs(m.point_data["mode_1"]).max() == pytest.approx(1.0)
+
+
+def test_vtu_files_carry_mode_frequencies_and_units_in_their_field_data(small_run):
+    """Read back with meshio: the mode frequencies (as summary.json), the probe
+    frequencies, and a unit for every point array (JSON text in UTF-8 bytes)."""
+    _, _, out = small_run
+    s = json.loads((out / "summary.json").read_text())
+    modes = meshio.read(out / "modes.vtu")
+    assert modes.field_data["frequencies_hz"] == pytest.approx(s["modal"]["frequencies_hz"])
+    units = json.loads(bytes(modes.field_data["units"]).decode("utf-8"))
+    assert set(units) == set(modes.point_data) and units["mode_1"].startswith("1 (")
+    assert modes.field_data["gyroscope_position_m"] == pytest.approx([0.017, 0.0, 0.00025])
+    assert modes.field_data["gyroscope_mass_kg"] == pytest.approx([0.001])
+    moved = modes.field_data["gyroscope_displacements"].reshape(-1, 3)
+    assert moved.shape == (4, 3) and 0.3 < np.abs(moved[0, 2]) <= 1.0  # mode 1: bending
+    harmonic = meshio.read(out / "harmonic.vtu")
+    probes = sorted({r["frequency_hz"] for r in s["harmonic"]["probes"]})
+    assert sorted(harmonic.field_data["probe_frequencies_hz"]) == pytest.approx(probes)
+    assert harmonic.field_data["frequencies_hz"] == pytest.approx(s["modal"]["frequencies_hz"])
+    units = json.loads(bytes(harmonic.field_data["units"]).decode("utf-8"))
+    assert set(units) == set(harmonic.point_data)
+    assert units["u_per_G_40Hz_phase_deg"] == "deg"
+    assert units["u_per_G_40Hz_amplitude"].startswith("m per G")
 
 
 def test_probe_table_scales_linearly_with_level(small_run):
@@ -148,3 +171,16 @@ def test_a_directory_with_a_users_file_is_refused_untouched(small_run, tmp_path,
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: --out") and "stale.txt" in err and "\n" not in err
     assert [p.name for p in out.iterdir()] == ["stale.txt"]
+
+
+def test_debug_is_accepted_after_the_sub_command(tmp_path, capsys):
+    """`jerkfem check CASE --debug` shows the traceback as `jerkfem --debug check CASE`
+    does: the error is raised instead of becoming one line."""
+    from fem.errors import JerkfemError
+
+    missing = str(tmp_path / "none.yaml")
+    assert main(["check", missing]) == 2
+    assert capsys.readouterr().err.startswith("error: ")
+    for argv in (["--debug", "check", missing], ["check", missing, "--debug"]):
+        with pytest.raises(JerkfemError):
+            main(argv)

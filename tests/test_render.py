@@ -61,20 +61,53 @@ def test_run_renders_the_first_modes_into_non_blank_pngs(small_run: Path) -> Non
     assert not (small_run / "mode_3.png").exists()  # output.render_modes: 2
 
 
+def test_mode_pictures_mark_the_gyroscope(small_run: Path) -> None:
+    """The gyroscope is a red sphere with its label: red pixels (no other colour of the
+    picture is red: viridis, greys and black text)."""
+    assert _red_fraction(small_run / "mode_1.png") > 5e-4
+
+
+def _red_fraction(png: Path) -> float:
+    from PIL import Image
+
+    with Image.open(png) as im:
+        a = np.asarray(im.convert("RGB"), dtype=np.int16)
+    return float(((a[..., 0] > 150) & (a[..., 1] < 90) & (a[..., 2] < 90)).mean())
+
+
 def test_render_command_re_renders_a_mode_and_a_probe(small_run: Path, tmp_path: Path, capsys):
     png = tmp_path / "m3.png"
     assert main(["render", str(small_run), "--mode", "3", "--camera", "xz", "--out", str(png)]) == 0
     assert_not_blank(png)
+    assert _red_fraction(png) > 5e-4  # the gyroscope, from modes.vtu's field data
     assert main(["render", str(small_run), "--probe", "40 Hz", "--scale", "50"]) == 0
     assert_not_blank(small_run / "probe_40Hz.png")
     assert "probe_40Hz.png" in capsys.readouterr().out
+
+
+def test_render_probe_takes_the_nearest_saved_probe_and_mode_names(small_run, tmp_path, capsys):
+    """--probe 35 renders the 40 Hz probe (the nearest, and says so); --probe mode_1 the
+    probe at the first natural frequency, as a case file's ``mode_1`` probe."""
+    import csv
+
+    png = tmp_path / "near.png"
+    assert main(["render", str(small_run), "--probe", "35", "--out", str(png)]) == 0
+    err = capsys.readouterr().err
+    assert "no probe at 35 Hz: the nearest saved probe is 40 Hz" in err
+    assert_not_blank(png)
+    with (small_run / "modes.csv").open() as fh:
+        f1 = float(next(csv.DictReader(fh))["frequency_hz"])
+    assert main(["render", str(small_run), "--probe", "mode_1", "--debug"]) == 0
+    out = capsys.readouterr()
+    assert f"probe_{float(f'{f1:.6g}'):g}Hz.png" in out.out and "no probe at" not in out.err
+    assert_not_blank(small_run / f"probe_{float(f'{f1:.6g}'):g}Hz.png")
 
 
 @pytest.mark.parametrize(
     ("argv", "fragment"),
     [
         (["--mode", "9"], "--mode: "),
-        (["--probe", "100"], "saved probes at 1, 40,"),
+        (["--probe", "mode_9"], "--probe: 'mode_9': the run's modes.csv holds no mode 9"),
         (["--probe", "fast"], "--probe: "),
         (["--scale", "0"], "--scale: "),
     ],
@@ -179,3 +212,83 @@ def test_html_report_is_self_contained_with_every_section(small_run: Path) -> No
     assert len(re.findall(r'src="data:image/png;base64,', text)) >= 2 + 2 + 3  # thumbs, modes,
     # Bode, levels, calibration; and the Table 3 layout's column headings
     assert "U_tip (mm) @ 40 Hz" in text and "Omega (deg/s) @ 1 Hz" in text
+
+
+def test_swept_sections_show_a_twist_as_a_twist() -> None:
+    """A beam along x with a W x t section: a rotation about the axis moves the two edges
+    of the section up and down by theta W/2 (a torsion), a rotation about y moves the top
+    and bottom faces along x (a tilt of the section), a translation moves all corners."""
+    from fem.render import swept_sections
+
+    points = np.array([[0.0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]])
+    cells = np.array([[0, 1], [1, 2]])
+    half = np.tile([0.01, 0.0005], (2, 1))  # W = 20 mm, t = 1 mm
+    zero = np.zeros((3, 3))
+    twist = zero.copy()
+    twist[2, 0] = 0.1  # rad about x at the tip node
+    shift = zero + [0.0, 0.0, 0.002]
+    corners, hexahedra, moved = swept_sections(
+        points, cells, [0.0, 1.0, 0.0], half, {"twist": (zero, twist), "shift": (shift, zero)}
+    )
+    assert corners.shape == (12, 3) and hexahedra.tolist() == [
+        [0, 1, 2, 3, 4, 5, 6, 7], [4, 5, 6, 7, 8, 9, 10, 11]
+    ]  # fmt: skip
+    tip = corners[8:]
+    assert sorted(set(np.round(tip[:, 1], 9))) == [-0.01, 0.01]  # the section's width
+    u = moved["twist"][8:]
+    assert u[:, 2] == pytest.approx(0.1 * tip[:, 1])  # u_z = theta_x y: one edge up, one down
+    assert u[:, 1] == pytest.approx(-0.1 * tip[:, 2])
+    assert np.all(moved["twist"][:8] == 0)
+    assert moved["shift"] == pytest.approx(np.tile([0.0, 0.0, 0.002], (12, 1)))
+
+
+def test_beam_pictures_are_the_swept_solid_with_the_base_and_the_gyroscope() -> None:
+    from fem.case import load_case
+    from fem.io.renders import picture_mesh
+    from fem.pipeline import analyse
+
+    case = load_case("cases/l35.yaml", ["mesh.element=beam", "harmonic=null"])
+    a = analyse(case)
+    mesh, marker = picture_mesh(case, a.model, a.modal, 3)
+    assert mesh["cell_type"] == "hexahedron" and mesh["cells"].shape == (a.model.mesh.n_cells, 8)
+    p = mesh["points"]
+    # the base block x in [-5, 0] mm, z in [0.25 - 10, 0.25] mm; the strip from x = 0
+    assert p[:, 0].min() == pytest.approx(-0.005) and p[:, 2].min() == pytest.approx(-0.00975)
+    assert p[:, 0].max() == pytest.approx(0.035) and np.ptp(p[:, 1]) == pytest.approx(0.020)
+    for i in range(3):
+        assert np.abs(mesh["point_data"][f"mode_{i + 1}"]).max() == pytest.approx(1.0)
+    # the gyroscope moves with the strip: in mode 1 (bending) as the section under it
+    assert marker["label"] == "gyroscope (5 g)"
+    node = int(a.model.mesh.node_sets["mass"][0])
+    under = mesh["point_data"]["mode_1"][4 * node : 4 * node + 4, 2]
+    assert marker["displacements"]["mode_1"][2] == pytest.approx(under.mean(), rel=1e-6)
+    solid = load_case("cases/l35.yaml", ["mesh.size=2.5 mm", "harmonic=null"])
+    b = analyse(solid)
+    mesh, marker = picture_mesh(solid, b.model, b.modal, 1)
+    assert mesh["cell_type"] == b.model.mesh.cell_type and marker is not None
+
+
+def test_render_command_draws_a_beam_run_as_its_swept_sections(tmp_path: Path) -> None:
+    """modes.vtu of a beam run holds the rotations and the sections: the re-rendered
+    torsion mode (mode 2 of the L-35 beam model) twists the strip's section, one edge up
+    and the other down at the tip."""
+    import pyvista as pv
+
+    from fem.render import _swept_beam
+
+    out = tmp_path / "beam"
+    argv = ["cases/l35.yaml", "--set", "mesh.element=beam", "--set", "harmonic=null"]
+    assert main(["run", *argv, "--set", "output.render=false", "--out", str(out)]) == 0
+    grid = pv.read(out / "modes.vtu")
+    assert {"rotation_1", "rotation_2"} <= set(grid.point_data)
+    u = np.asarray(grid.point_data["mode_2"])
+    solid = _swept_beam(grid, 2, u)
+    assert solid is not None and solid.n_cells == grid.n_cells
+    assert set(np.unique(solid.celltypes)) == {pv.CellType.HEXAHEDRON}
+    p, d = np.asarray(solid.points), np.asarray(solid.point_data["mode_2"])
+    tip = np.isclose(p[:, 0], 0.035)
+    left, right = tip & (p[:, 1] < 0), tip & (p[:, 1] > 0)
+    assert np.sign(d[left, 2].mean()) == -np.sign(d[right, 2].mean())
+    assert abs(d[left, 2].mean() + d[right, 2].mean()) < 0.05 * abs(d[left, 2].mean())
+    assert main(["render", str(out), "--mode", "2"]) == 0
+    assert_not_blank(out / "mode_2.png")

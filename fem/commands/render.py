@@ -1,7 +1,8 @@
 """``jerkfem render DIR``: re-render a mode shape or a harmonic response from saved results.
 
 Reads ``DIR/modes.vtu`` (``--mode N``, the default is mode 1) or ``DIR/harmonic.vtu``
-(``--probe FREQ``: the probe frequency nearest FREQ) and writes a PNG, off-screen, in a
+(``--probe FREQ`` or ``--probe mode_N``: the saved probe nearest FREQ, or the N-th
+natural frequency) and writes a PNG, off-screen, in a
 worker process (see :mod:`fem.io.render_pool`), so it works on machines without a display.
 It never replaces a file it did not write: into DIR only when DIR is a results directory
 (its manifest lists the new PNG), with ``--out`` only a new file or one jerkfem wrote.
@@ -28,7 +29,8 @@ def register(sub) -> None:
     which.add_argument("--mode", type=int, default=None, metavar="N", help="mode number (1)")
     which.add_argument(
         "--probe", default=None, metavar="FREQ",
-        help="probe frequency, such as 40 or '139.1 Hz' (the nearest saved probe)",
+        help="probe frequency, such as 40 or '139.1 Hz', or mode_N as in case files "
+        "(the nearest saved probe)",
     )  # fmt: skip
     p.add_argument(
         "--scale", type=float, default=None, metavar="S",
@@ -46,23 +48,42 @@ def register(sub) -> None:
 
 
 def _point_data_names(vtu: Path) -> list[str]:
+    return list(_read_vtu(vtu).point_data)
+
+
+def _read_vtu(vtu: Path):
     import meshio
 
     from fem.errors import JerkfemError
 
     try:
-        return list(meshio.read(vtu).point_data)
+        return meshio.read(vtu)
     except Exception as exc:  # a damaged or foreign file
         raise JerkfemError(
             f"cannot read {str(vtu)!r} ({type(exc).__name__}); run the case again to rewrite it."
         ) from None
 
 
-def _probe_frequency(text: str) -> float:
+def _probe_frequency(text: str, directory: Path) -> float:
+    """The frequency ``--probe`` asks for: a number (Hz), a quantity ('139.1 Hz') or
+    ``mode_N`` (the N-th natural frequency of the run, from its modes.csv)."""
     from fem.errors import CaseError
+    from fem.render import mode_frequencies
     from fem.units import parse_quantity
 
     value = text.strip()
+    mode = re.fullmatch(r"mode_(\d+)", value)
+    if mode:
+        frequencies = mode_frequencies(directory / "modes.vtu")
+        n = int(mode.group(1))
+        if n not in frequencies:
+            raise CaseError(
+                "--probe",
+                f"{text!r}: the run's modes.csv holds no mode {n}"
+                + (f" (modes 1 to {max(frequencies)})" if frequencies else "")
+                + "; give a mode it holds or a frequency such as '139.1 Hz'.",
+            )
+        return frequencies[n]
     if re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", value):
         value += " Hz"
     f = parse_quantity(value, "frequency", "--probe")
@@ -71,9 +92,15 @@ def _probe_frequency(text: str) -> float:
     return f
 
 
+def nearest_probe(saved_hz, frequency_hz: float) -> float:
+    """The saved probe frequency nearest ``frequency_hz``."""
+    return min(saved_hz, key=lambda x: (abs(x - frequency_hz), x))
+
+
 def run(args) -> int:
     from fem.errors import CaseError, JerkfemError
     from fem.io.render_pool import render_once
+    from fem.io.renders import marker_from_field_data
     from fem.io.staging import add_to_manifest, staged_file, writing
     from fem.render import probe_fields
 
@@ -93,8 +120,9 @@ def run(args) -> int:
                 f"there is no modes.vtu in {str(d)!r}; run the case with output.vtu: true "
                 "(the default).",
             )
+        saved = _read_vtu(vtu)
         have = sorted(
-            int(n.split("_")[1]) for n in _point_data_names(vtu) if re.fullmatch(r"mode_\d+", n)
+            int(n.split("_")[1]) for n in saved.point_data if re.fullmatch(r"mode_\d+", n)
         )
         if mode not in have:
             raise CaseError(
@@ -105,9 +133,10 @@ def run(args) -> int:
                 else f"{str(vtu)!r} holds no mode shapes; run the case again.",
             )
         png = args.out or d / f"mode_{mode}.png"
-        job = {"kind": "mode", "vtu": vtu, "mode": mode, "png": png}
+        job = {"kind": "mode", "vtu": vtu, "mode": mode, "png": png,
+               "marker": marker_from_field_data(saved.field_data)}  # fmt: skip
     else:
-        f = _probe_frequency(args.probe)
+        f = _probe_frequency(args.probe, d)
         vtu = d / "harmonic.vtu"
         if not vtu.is_file():
             raise CaseError(
@@ -118,13 +147,12 @@ def run(args) -> int:
         fields = probe_fields(_point_data_names(vtu))
         if not fields:
             raise CaseError("--probe", f"{str(vtu)!r} holds no probe fields; run the case again.")
-        nearest = min(fields, key=lambda x: abs(x - f))
+        nearest = nearest_probe(fields, f)
         if abs(nearest - f) > max(0.005 * nearest, 0.01):
             listed = ", ".join(f"{x:g}" for x in sorted(fields))
-            raise CaseError(
-                "--probe",
-                f"there is no probe at {f:g} Hz; the run saved probes at {listed} Hz "
-                "(harmonic.probes sets them).",
+            echo(
+                f"no probe at {f:g} Hz: the nearest saved probe is {nearest:g} Hz (saved: "
+                f"{listed} Hz; harmonic.probes sets them)"
             )
         png = args.out or d / f"probe_{nearest:g}Hz.png"
         job = {"kind": "probe", "vtu": vtu, "frequency_hz": nearest, "png": png}

@@ -23,7 +23,7 @@ from fem.design_checks import checks
 from fem.io.design import design_summary
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
-from fem.io.renders import ModeRenderings, mode_fields
+from fem.io.renders import ModeRenderings, mode_field_data, mode_fields
 from fem.io.report import markdown_report
 from fem.io.staging import write_text
 from fem.pipeline import Analysis
@@ -103,6 +103,9 @@ def summary(analysis: Analysis, case_sha256: str) -> dict:
                         "acceleration_g",
                         "tip_deflection_mm",
                         "angular_velocity_deg_s",
+                        "S_a_deg_s_per_G",
+                        "S_j_deg_s_per_G_s",
+                        "S_j_mV_per_G_s",
                     )
                 }  # fmt: skip
                 for r in h.probes
@@ -208,7 +211,7 @@ def write_outputs(
         if renderings is not None:
             scratch.mkdir()
             stack.callback(shutil.rmtree, scratch, ignore_errors=True)
-            renderings.submit(analysis.model, modal, d, scratch, fields)
+            renderings.submit(analysis.model, modal, d, scratch)
         cols = {"mode": np.arange(1, k + 1), "frequency_hz": modal.frequencies_hz}
         for i, ax in enumerate("xyz"):
             cols[f"participation_{ax}_sqrt_kg"] = modal.participation[:, i]
@@ -218,7 +221,10 @@ def write_outputs(
             cols[f"effective_mass_fraction_{ax}"] = modal.effective_mass_fraction[:, i]
         write_csv(d / "modes.csv", cols)
         if analysis.case.output.vtu:
-            write_vtu(d / "modes.vtu", analysis.model.mesh, fields)
+            write_vtu(
+                d / "modes.vtu", analysis.model.mesh, fields,
+                mode_field_data(analysis.model, modal, analysis.case),
+            )  # fmt: skip
         stages.lap("write modes")
         if analysis.stresses is not None:
             _write_stresses(analysis, d)
@@ -319,14 +325,15 @@ def _write_harmonic(analysis: Analysis, d: Path, stages: _Clock) -> None:
         if analysis.stresses is not None:  # the largest over the phase cycle, Pa per G
             for fp, vm in analysis.stresses.probe_von_mises_pa_per_g.items():
                 fields[f"von_mises_pa_per_G_{fp:.6g}Hz"] = vm
-        write_vtu(d / "harmonic.vtu", analysis.model.mesh, fields)
+        write_vtu(
+            d / "harmonic.vtu", analysis.model.mesh, fields,
+            {"frequencies_hz": analysis.modal.frequencies_hz,
+             "probe_frequencies_hz": list(h.probe_fields)},
+        )  # fmt: skip
     stages.lap("write harmonic tables")
     if analysis.case.output.plots:
         from fem import plot  # matplotlib: imported only by runs that draw
 
         stages.lap("import matplotlib")
-        band = analysis.case.sensor.band_hz
-        plot.bode(d / "bode.png", h, analysis.modal.frequencies_hz, band)
-        plot.levels(d / "levels.png", h)
-        plot.calibration(d / "calibration.png", c)
+        plot.figures(d, analysis)
         stages.lap("write figures")

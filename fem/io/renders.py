@@ -35,13 +35,119 @@ def mode_count(case, modes: int | None = None) -> int:
 
 
 def mode_fields(model, modal) -> dict[str, np.ndarray]:
-    """``modes.vtu``'s point vectors: ``mode_1`` ... each scaled to a largest component 1."""
-    shapes = model.node_displacements(modal.shapes)  # (n, 3, k)
-    fields = {}
-    for i in range(shapes.shape[2]):
-        u = shapes[:, :, i]
-        fields[f"mode_{i + 1}"] = u / max(np.abs(u).max(), 1e-300)
+    """``modes.vtu``'s point vectors: ``mode_1`` ... each scaled to a largest component 1;
+    for a beam model (6 DOFs per node) ``rotation_1`` ... too, the nodes' rotations (rad)
+    on the same scale as their mode's translations."""
+    k = model.dofs_per_node
+    full = model.reduction.expand(modal.shapes)
+    nodal = full[: k * model.mesh.n_nodes].reshape(model.mesh.n_nodes, k, -1)
+    factors = 1.0 / np.maximum(np.abs(nodal[:, :3]).max(axis=(0, 1)), 1e-300)
+    fields = {f"mode_{i + 1}": nodal[:, :3, i] * f for i, f in enumerate(factors)}
+    if k == 6:
+        fields.update({f"rotation_{i + 1}": nodal[:, 3:6, i] * f for i, f in enumerate(factors)})
     return fields
+
+
+def mode_field_data(model, modal, case=None) -> dict[str, np.ndarray]:
+    """``modes.vtu``'s field data: ``frequencies_hz``; with a point mass
+    ``gyroscope_mass_kg``, ``gyroscope_position_m`` (3) and ``gyroscope_displacements``
+    (modes x 3, each on the scale of its ``mode_N`` vector of :func:`mode_fields`), from
+    which ``jerkfem render`` marks the gyroscope; for a beam model (with ``case``)
+    ``beam_section_half_sizes_m`` (cells x 2, along local y', z') and ``beam_orientation``
+    (3), from which it draws the swept sections (:func:`fem.render.swept_sections`)."""
+    out = {"frequencies_hz": np.asarray(modal.frequencies_hz, float)}
+    if case is not None and model.dofs_per_node == 6 and model.mesh.cell_type == "line":
+        from fem.builders.beam import STRIP_ORIENTATION
+
+        out["beam_section_half_sizes_m"] = beam_half_sections(case, model.mesh)
+        out["beam_orientation"] = np.asarray(STRIP_ORIENTATION, float)
+    pm = model.point_mass
+    if pm is not None:
+        shapes = model.node_displacements(modal.shapes)  # (n, 3, k)
+        factor = 1.0 / np.maximum(np.abs(shapes).max(axis=(0, 1)), 1e-300)
+        ref = np.array([model.read(f"gyro_u{a}", modal.shapes) for a in "xyz"]).reshape(3, -1)
+        out["gyroscope_mass_kg"] = np.array([pm.mass])
+        out["gyroscope_position_m"] = np.asarray(pm.position, float)
+        out["gyroscope_displacements"] = (ref * factor).T
+    return out
+
+
+def marker_from_field_data(field_data) -> dict | None:
+    """The gyroscope's marker (:func:`fem.render.render_mode`) from a modes.vtu's field
+    data (:func:`mode_field_data`; None when it has none)."""
+    if "gyroscope_position_m" not in field_data or "gyroscope_displacements" not in field_data:
+        return None
+    moved = np.asarray(field_data["gyroscope_displacements"], float).reshape(-1, 3)
+    mass = np.asarray(field_data.get("gyroscope_mass_kg", []), float).ravel()
+    return {
+        "position": np.asarray(field_data["gyroscope_position_m"], float).ravel()[:3],
+        "label": _gyroscope_label(float(mass[0]) if mass.size else None),
+        "displacements": {f"mode_{i + 1}": u for i, u in enumerate(moved)},
+    }
+
+
+def _gyroscope_label(mass_kg: float | None) -> str:
+    return "gyroscope" if mass_kg is None else f"gyroscope ({mass_kg * 1e3:.3g} g)"
+
+
+def picture_mesh(case, model, modal, n: int) -> tuple[dict, dict | None]:
+    """What the renderer draws for the first ``n`` modes: the mesh as arrays with the mode
+    vectors (the arguments of :func:`fem.render.grid_from_arrays`) and the gyroscope's
+    marker (:func:`fem.render.render_mode`; None without a point mass).
+
+    A solid model is its mesh with :func:`mode_fields`. A beam model is drawn as the
+    solid it stands for (:func:`fem.render.swept_sections`): the strip's W x t section and
+    the base column's Lb x Wb section swept along their axes and moved by the nodes'
+    translations and rotations, so the base block is drawn with the strip attached to it
+    and a twist shows as a twist. Each mode is scaled to a largest displacement of 1, the
+    marker's with the same factor."""
+    full = model.reduction.expand(modal.shapes[:, :n])
+    k = model.dofs_per_node
+    nodal = full[: k * model.mesh.n_nodes].reshape(model.mesh.n_nodes, k, n)
+    mesh = model.mesh
+    names = [f"mode_{i + 1}" for i in range(n)]
+    if k == 6 and mesh.cell_type == "line":
+        points, cells, moved = _beam_solid(case, mesh, nodal, names)
+        arrays = {"points": points, "cell_type": "hexahedron", "cells": cells}
+    else:
+        arrays = {"points": mesh.points, "cell_type": mesh.cell_type, "cells": mesh.cells}
+        moved = {name: nodal[:, :3, i] for i, name in enumerate(names)}
+    factors = {name: 1.0 / max(float(np.abs(u).max()), 1e-300) for name, u in moved.items()}
+    arrays["point_data"] = {name: u * factors[name] for name, u in moved.items()}
+    marker = None
+    pm = model.point_mass
+    if pm is not None:
+        ref = np.array([model.read(f"gyro_u{a}", modal.shapes[:, :n]) for a in "xyz"])
+        ref = ref.reshape(3, n)
+        marker = {
+            "position": np.asarray(pm.position, float),
+            "label": _gyroscope_label(pm.mass),
+            "displacements": {name: ref[:, i] * factors[name] for i, name in enumerate(names)},
+        }
+    return arrays, marker
+
+
+def _beam_solid(case, mesh, nodal: np.ndarray, names: list[str]):
+    """The beam model's swept solid: half sections (W/2, t/2) for the strip's cells and
+    (Wb/2, Lb/2) for the base column's (its local y' = y, z' = -x), the builder's
+    orientation vector for the frames."""
+    from fem.builders.beam import STRIP_ORIENTATION
+    from fem.render import swept_sections
+
+    fields = {name: (nodal[:, :3, i], nodal[:, 3:6, i]) for i, name in enumerate(names)}
+    half = beam_half_sections(case, mesh)
+    return swept_sections(mesh.points, mesh.cells, STRIP_ORIENTATION, half, fields)
+
+
+def beam_half_sections(case, mesh) -> np.ndarray:
+    """(n_cells, 2) half sections of the beam model's cells along local y', z': the
+    strip's (W/2, t/2), the base column's (Wb/2, Lb/2) (see :mod:`fem.builders.beam`)."""
+    strip = case.geometry.cantilever
+    half = np.tile([strip.width / 2, strip.thickness / 2], (mesh.n_cells, 1))
+    base_cells = mesh.cell_sets.get("base", np.zeros(0, np.int64))
+    if base_cells.size and case.geometry.base is not None:
+        half[base_cells] = [case.geometry.base.width / 2, case.geometry.base.length / 2]
+    return half
 
 
 class ModeRenderings:
@@ -77,17 +183,11 @@ class ModeRenderings:
     def __exit__(self, exc_type, *exc) -> None:
         self.pool.close(abort=exc_type is not None)
 
-    def submit(
-        self, model, modal, directory: Path, scratch: Path, fields: dict[str, np.ndarray]
-    ) -> None:
-        """Send the worker its jobs: the first modes of ``fields`` (:func:`mode_fields`),
+    def submit(self, model, modal, directory: Path, scratch: Path) -> None:
+        """Send the worker its jobs: the first modes as :func:`picture_mesh` draws them,
         into ``directory``, thumbnails into ``scratch``; returns at once."""
         n = mode_count(self.case, modal.frequencies_hz.size)
-        mesh = model.mesh
-        shared = {
-            "points": mesh.points, "cell_type": mesh.cell_type, "cells": mesh.cells,
-            "point_data": {f"mode_{i + 1}": fields[f"mode_{i + 1}"] for i in range(n)},
-        }  # fmt: skip
+        shared, marker = picture_mesh(self.case, model, modal, n)
         self._pngs = [Path(directory) / f"mode_{i + 1}.png" for i in range(n)]
         jobs = [
             {
@@ -96,6 +196,7 @@ class ModeRenderings:
                 "mode": i + 1,
                 "png": str(png),
                 "frequency_hz": float(modal.frequencies_hz[i]),
+                "marker": marker,
                 "thumbnail": {"png": str(Path(scratch) / png.name), "width": THUMBNAIL_WIDTH},
             }
             for i, png in enumerate(self._pngs)
