@@ -32,9 +32,11 @@ from fem.case.schema import (
     MeshSection,
     PointMassSection,
     SensorSection,
+    ShakerSection,
     TransientSection,
 )
 from fem.constants import RAD_TO_DEG
+from fem.experiment.plan import CALIBRATION_BAND_TOP_HZ, Imperfections, ShakerPlan
 from fem.transient.presets import ACCELEROMETER_PRESETS, GYRO_PRESETS
 from fem.units import G_ACCEL
 
@@ -123,6 +125,24 @@ def _transient(m: TransientSection | None) -> TransientSpec | None:
     return TransientSpec(m.record, m.component, m.direction, m.scale_to_pga, m.method)
 
 
+def _shaker(m: ShakerSection | None) -> ShakerPlan | None:
+    if m is None:
+        return None
+    imp = m.imperfections
+    calibration = m.calibration_set
+    if calibration is None:
+        calibration = tuple(f for f in m.frequencies if f <= CALIBRATION_BAND_TOP_HZ)
+    return ShakerPlan(
+        frequencies_hz=m.frequencies, levels=m.levels, duration_s=m.duration,
+        sampling_hz=m.sampling, settling_s=m.settling, calibration_hz=calibration,
+        max_frequency_hz=m.max_frequency, stroke_m=m.stroke,
+        imperfections=Imperfections(
+            imp.harmonics, imp.spurious_frequency, imp.spurious_amplitude, imp.level_scatter
+        ),
+        seed=m.seed,
+    )  # fmt: skip
+
+
 def build_case(m: CaseFile, raw: dict, source: str) -> Case:
     """The :class:`Case` of a validated case file; ``raw`` is kept for echoing."""
     geometry = m.geometry
@@ -150,6 +170,7 @@ def build_case(m: CaseFile, raw: dict, source: str) -> Case:
         output=OutputSpec(m.output.vtu, m.output.plots, m.output.render, m.output.render_modes),
         reference=m.reference,
         transient=_transient(m.transient),
+        shaker=_shaker(m.shaker),
         source=source,
         raw=copy.deepcopy(raw),
     )

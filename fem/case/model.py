@@ -10,6 +10,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from fem.experiment.plan import ShakerPlan
 from fem.references import REFERENCES as REFERENCE_MODULES
 from fem.transient.presets import InstrumentChain
 from fem.units import G_ACCEL
@@ -249,6 +250,7 @@ class Case:
     output: OutputSpec
     reference: str | None = None
     transient: TransientSpec | None = None
+    shaker: ShakerPlan | None = None  # the shaker test's plan (None: the paper's)
     source: str = field(default="<dict>", compare=False)
     raw: dict = field(default_factory=dict, compare=False, repr=False)
 

@@ -13,6 +13,7 @@ what relates one key to another.
 from __future__ import annotations
 
 import difflib
+import math
 import re
 from typing import Any, ClassVar
 
@@ -51,7 +52,9 @@ from fem.case.model import (
     SetSelector,
 )
 from fem.case.overrides import join, steps_of
+from fem.constants import STANDARD_GRAVITY
 from fem.errors import CaseError
+from fem.experiment.plan import PAPER_FREQUENCIES_HZ, PAPER_LEVELS
 from fem.transient.examples import EXAMPLE_PREFIX, EXAMPLES
 from fem.transient.presets import ACCELEROMETER_PRESETS, GYRO_PRESETS
 from fem.units import shown, ureg
@@ -542,6 +545,86 @@ class CalibrationSection(Section):
     """None: the harmonic levels (or the paper's, without a harmonic section)."""
 
 
+def _fraction(value: Any, sub: str = "") -> float:
+    x = quantity_value(value, "dimensionless", None, "non_negative", sub)
+    if x >= 1:
+        fail(f"must be a fraction below 1 (such as 0.03 or '3 %'), got {shown(value)}.", sub)
+    return x
+
+
+def _fractions(value: Any) -> tuple[float, ...]:
+    items = items_of(value, "fractions of the fundamental, one per harmonic from the 2nd")
+    return tuple(_fraction(v, sub_key("", i)) for i, v in enumerate(items))
+
+
+class ImperfectionsSection(Section):
+    where: ClassVar[str] = "shaker.imperfections"
+    harmonics: Checked(_fractions, tuple) = ()
+    spurious_frequency: Quantity("frequency", "frequency", "positive") | None = None
+    spurious_amplitude: Quantity("angular_velocity", None, "non_negative") = 0.0
+    level_scatter: Checked(_fraction, float) = 0.0
+
+    @model_validator(mode="after")
+    def _line_needs_frequency(self) -> ImperfectionsSection:
+        if self.spurious_amplitude and self.spurious_frequency is None:
+            fail("a spurious line needs its frequency too; add it (such as '2.5 Hz').",
+                 "spurious_frequency")  # fmt: skip
+        return self
+
+
+def _frequencies_in(values: tuple[float, ...], among: tuple[float, ...], key: str) -> None:
+    for i, f in enumerate(values):
+        if not any(abs(f - g) <= 1e-9 * max(g, 1.0) for g in among):
+            fail(f"{f:g} Hz is not one of shaker.frequencies; the calibration set is a "
+                 "subset of the test's frequencies: add it there or remove it here.",
+                 sub_key(key, i))  # fmt: skip
+
+
+class ShakerSection(Section):
+    """The virtual shaker test (``jerkfem shaker``); every key defaults to the paper's."""
+
+    where: ClassVar[str] = "shaker"
+    frequencies: QuantityList(
+        "frequency", "frequency", "frequencies such as [5 Hz, 10 Hz]", "positive"
+    ) = PAPER_FREQUENCIES_HZ
+    levels: Accelerations = PAPER_LEVELS
+    duration: Quantity("time", None, "positive") = 60.0
+    sampling: Quantity("frequency", "frequency", "positive") = 250.0
+    settling: Quantity("time", None, "non_negative") = 0.0
+    calibration_set: (
+        QuantityList("frequency", "frequency", "frequencies such as [5 Hz, 10 Hz]", "positive")
+        | None
+    ) = None
+    """None: the test's frequencies up to 40 Hz (the paper's calibration band)."""
+    max_frequency: Quantity("frequency", "frequency", "positive") = 120.0
+    stroke: Length = 25.4e-3
+    imperfections: ImperfectionsSection = Field(default_factory=ImperfectionsSection)
+    seed: Checked(_seed, int) = 0
+
+    @model_validator(mode="after")
+    def _feasible(self) -> ShakerSection:
+        if self.calibration_set is not None:
+            _frequencies_in(self.calibration_set, self.frequencies, "calibration_set")
+        for i, f in enumerate(self.frequencies):
+            if f > self.max_frequency * (1 + 1e-12):
+                fail(f"{f:g} Hz is above the shaker's limit shaker.max_frequency = "
+                     f"{self.max_frequency:g} Hz; lower it or raise the limit.",
+                     sub_key("frequencies", i))  # fmt: skip
+            if f >= 0.5 * self.sampling:
+                fail(f"{f:g} Hz is not below the Nyquist frequency of the "
+                     f"{self.sampling:g} Hz sampling; raise shaker.sampling above "
+                     f"{2 * f:g} Hz or drop the frequency.", sub_key("frequencies", i))  # fmt: skip
+        f_low = min(self.frequencies)
+        for i, level in enumerate(self.levels):
+            travel = 2 * level / (2 * math.pi * f_low) ** 2
+            if travel > self.stroke * (1 + 1e-12):
+                fail(f"{level / STANDARD_GRAVITY:g} G at {f_low:g} Hz needs a "
+                     f"{travel * 1e3:.3g} mm stroke (peak to peak), more than the shaker's "
+                     f"shaker.stroke = {self.stroke * 1e3:g} mm; lower the level or the "
+                     "lowest frequency's.", sub_key("levels", i))  # fmt: skip
+        return self
+
+
 class OutputSection(Section):
     where: ClassVar[str] = "output"
     vtu: Flag = True
@@ -572,6 +655,8 @@ class CaseFile(Section):
     """The published results the outputs compare with (``paper-l35``); None: no comparison."""
     transient: TransientSection | None = None
     """A ground-motion record run after the modal solve (optional)."""
+    shaker: ShakerSection | None = None
+    """The virtual shaker test's plan (``jerkfem shaker``; None: the paper's)."""
 
 
 TOP_KEYS = tuple(CaseFile.model_fields)

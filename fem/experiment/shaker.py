@@ -1,0 +1,123 @@
+"""The virtual shaker test: the recordings the paper's test (section 2.5.3) would give
+for a model.
+
+For each frequency f and level A of the plan the shaker drives the base with
+``a(t) = A (cos(w t + p1) + sum_k d_k cos(k w t + p_k))`` (the harmonics ``d_k`` of the
+plan's imperfections, random phases), switched on at rest at t = 0; the recording starts
+after the plan's settling time. The gyroscope reads the model's rotation rate: the
+steady state at every component's frequency (:class:`~fem.experiment.response.
+GyroResponse`, the case's own harmonic method) plus the start-up transient, plus the
+plan's spurious line seen directly by the gyroscope. Both signals go through their
+measurement chains (:func:`fem.transient.chain.measure`: filter and delay, noise,
+saturation, quantisation), sampled at the plan's rate, which replaces the chains' own
+output rate (the data acquisition's rate is the recording's). An ideal chain is sampled
+exactly; a chain with a filter or a delay runs on a grid 40 points per period of the
+highest component fine (an integer multiple of the sampling rate).
+
+Random numbers (phases, level scatter, chain noise) come from ``numpy.random.
+default_rng([seed, recording number, stream])``: a plan with the same seed gives the same
+recordings.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
+from fem.experiment.plan import ShakerPlan
+from fem.experiment.recordings import Recording
+from fem.experiment.response import GyroResponse
+from fem.transient.chain import measure
+from fem.transient.presets import InstrumentChain
+
+POINTS_PER_PERIOD = 40  # of the highest component, on the grid a non-ideal chain runs on
+
+
+def recording_name(index: int, freq_hz: float, level_g: float) -> str:
+    return f"rec-{index:03d}-{freq_hz:g}Hz-{level_g:.4g}G.csv"
+
+
+def fine_factor(chain: InstrumentChain, sampling_hz: float, top_hz: float) -> int:
+    """How many grid points per output sample the chain's input needs."""
+    if chain.bandwidth_hz is None and not chain.delay_s:
+        return 1
+    return max(2, math.ceil(POINTS_PER_PERIOD * top_hz / sampling_hz))
+
+
+def shake(
+    response: GyroResponse,
+    plan: ShakerPlan,
+    gyroscope: InstrumentChain,
+    accelerometer: InstrumentChain,
+    gyro_mV_per_deg_s: float | None,
+    notes: tuple[str, ...] = (),
+    echo: Callable[[str], None] | None = None,
+) -> list[Recording]:
+    """Every recording of the plan (frequency-major, levels in order)."""
+    imp = plan.imperfections
+    orders = np.arange(1, len(imp.harmonics) + 2)
+    weights = np.concatenate([[1.0], np.asarray(imp.harmonics, float)])
+    freqs = np.asarray(plan.frequencies_hz, float)
+    theta = response.theta_per_accel(np.outer(freqs, orders).ravel()).reshape(freqs.size, -1)
+    gyro = replace(gyroscope, sampling_rate_hz=plan.sampling_hz)
+    accel = replace(accelerometer, sampling_rate_hz=plan.sampling_hz)
+    n_out = int(round(plan.duration_s * plan.sampling_hz))
+    skip = int(round(plan.settling_s * plan.sampling_hz))
+    calibration = {round(f, 9) for f in plan.calibration_hz}
+    out: list[Recording] = []
+    index = 0
+    for i, f in enumerate(freqs):
+        top = f * orders[-1]
+        for level in plan.levels:
+            index += 1
+            rng = np.random.default_rng([plan.seed, index, 0])
+            phases = rng.uniform(0, 2 * np.pi, orders.size)
+            scale = 1.0 + imp.level_scatter * rng.standard_normal() if imp.level_scatter else 1.0
+            amplitudes = level * scale * weights * np.exp(1j * phases)  # m/s^2, complex
+            spurious_phase = rng.uniform(0, 2 * np.pi)
+            channels = {}
+            for name, chain, stream in (("gyro", gyro, 1), ("accel", accel, 2)):
+                m = fine_factor(chain, plan.sampling_hz, top)
+                dt = 1.0 / (plan.sampling_hz * m)
+                t = np.arange((skip + n_out - 1) * m + 1) * dt
+                w = 2 * np.pi * f * orders
+                phasor = np.exp(1j * np.outer(t, w))  # (nt, components)
+                if name == "accel":
+                    ideal = (phasor @ amplitudes).real
+                else:
+                    ideal = (phasor @ (1j * w * theta[i] * amplitudes)).real
+                    for k, amp in zip(orders, amplitudes, strict=True):
+                        ideal += response.startup_rate(f * k, amp, t)
+                    if imp.spurious_hz is not None and imp.spurious_rad_s:
+                        ideal += imp.spurious_rad_s * np.cos(
+                            2 * np.pi * imp.spurious_hz * t + spurious_phase
+                        )
+                measured = measure(
+                    chain, ideal, dt, np.random.default_rng([plan.seed, index, stream])
+                )
+                channels[name] = measured
+                if measured.saturated_at is not None and echo is not None:
+                    echo(
+                        f"warning: the {name} saturates at {measured.saturated_at:.3g} s in the "
+                        f"recording at {f:g} Hz, {level / STANDARD_GRAVITY:.4g} G"
+                    )
+            g, a = channels["gyro"], channels["accel"]
+            level_g = level / STANDARD_GRAVITY
+            out.append(
+                Recording(
+                    file=recording_name(index, f, level_g),
+                    frequency_hz=float(f),
+                    level_g=level_g,
+                    time_s=np.arange(n_out) / plan.sampling_hz,
+                    accel_g=a.value[skip : skip + n_out] / STANDARD_GRAVITY,
+                    gyro_deg_s=g.value[skip : skip + n_out] * RAD_TO_DEG,
+                    calibration=round(float(f), 9) in calibration,
+                    gyro_mV_per_deg_s=gyro_mV_per_deg_s,
+                    notes=(f"jerkfem shaker: {f:g} Hz at {level_g:.4g} G (nominal)", *notes),
+                )
+            )
+    return out
