@@ -48,6 +48,31 @@ def fine_factor(chain: InstrumentChain, sampling_hz: float, top_hz: float) -> in
     return max(2, math.ceil(POINTS_PER_PERIOD * top_hz / sampling_hz))
 
 
+def base_signal(freq_hz: float, amplitudes: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The base acceleration (m/s^2): component k (from 1) is ``Re(amplitudes[k-1]
+    e^{i k w t})``."""
+    w = 2 * np.pi * freq_hz * np.arange(1, amplitudes.size + 1)
+    return (np.exp(1j * np.outer(t, w)) @ amplitudes).real
+
+
+def gyro_signal(
+    response: GyroResponse,
+    freq_hz: float,
+    amplitudes: np.ndarray,
+    theta: np.ndarray,
+    t: np.ndarray,
+) -> np.ndarray:
+    """The gyroscope's ideal rotation rate (rad/s) under :func:`base_signal` switched on at
+    rest at t = 0: each component's steady state (``theta`` per unit acceleration at its
+    frequency) plus its start-up transient."""
+    orders = np.arange(1, amplitudes.size + 1)
+    w = 2 * np.pi * freq_hz * orders
+    out = (np.exp(1j * np.outer(t, w)) @ (1j * w * theta * amplitudes)).real
+    for k, amplitude in zip(orders, amplitudes, strict=True):
+        out += response.startup_rate(freq_hz * k, amplitude, t)
+    return out
+
+
 def shake(
     response: GyroResponse,
     plan: ShakerPlan,
@@ -84,18 +109,15 @@ def shake(
                 m = fine_factor(chain, plan.sampling_hz, top)
                 dt = 1.0 / (plan.sampling_hz * m)
                 t = np.arange((skip + n_out - 1) * m + 1) * dt
-                w = 2 * np.pi * f * orders
-                phasor = np.exp(1j * np.outer(t, w))  # (nt, components)
-                if name == "accel":
-                    ideal = (phasor @ amplitudes).real
-                else:
-                    ideal = (phasor @ (1j * w * theta[i] * amplitudes)).real
-                    for k, amp in zip(orders, amplitudes, strict=True):
-                        ideal += response.startup_rate(f * k, amp, t)
-                    if imp.spurious_hz is not None and imp.spurious_rad_s:
-                        ideal += imp.spurious_rad_s * np.cos(
-                            2 * np.pi * imp.spurious_hz * t + spurious_phase
-                        )
+                ideal = (
+                    base_signal(f, amplitudes, t)
+                    if name == "accel"
+                    else gyro_signal(response, f, amplitudes, theta[i], t)
+                )
+                if name == "gyro" and imp.spurious_hz is not None and imp.spurious_rad_s:
+                    ideal += imp.spurious_rad_s * np.cos(
+                        2 * np.pi * imp.spurious_hz * t + spurious_phase
+                    )
                 measured = measure(
                     chain, ideal, dt, np.random.default_rng([plan.seed, index, stream])
                 )
