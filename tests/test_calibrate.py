@@ -6,8 +6,10 @@ nothing written."""
 
 from __future__ import annotations
 
+import csv
 import json
 import shutil
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -82,17 +84,25 @@ def test_natural_frequency_within_1pct_when_the_plan_covers_resonance(response) 
 
 
 def test_round_trip_with_noise_is_within_its_reported_uncertainty(response) -> None:
+    """The MPU-9250's noise and quantisation: over ten seeds the recovered S_j band mean is
+    within its reported 95 % uncertainty at least eight times, and the errors in units of
+    the standard uncertainty scatter like a unit normal (RMS 0.5 to 1.6)."""
     plan = ShakerPlan(
         duration_s=12.0, levels=(0.1 * G, 0.6 * G, 1.2 * G), frequencies_hz=tuple(range(5, 45, 5))
     )
-    recordings = shake(
-        response, plan, GYRO_PRESETS["mpu9250"], ACCELEROMETER_PRESETS["mpu9250"], 5.0
-    )
-    experiment = calibrate(recordings, window_s=4.0)
-    model = _model_S_j(response, experiment)
-    error = abs(experiment.S_j_band_mean - model.S_j_band_mean)
-    assert 0 < error < experiment.S_j_band_mean_uncertainty
-    assert experiment.S_j_band_mean_uncertainty < 0.01 * model.S_j_band_mean
+    gyro, accel = GYRO_PRESETS["mpu9250"], ACCELEROMETER_PRESETS["mpu9250"]
+    z, inside = [], 0
+    for seed in range(10):
+        recordings = shake(response, replace(plan, seed=seed), gyro, accel, 5.0)
+        experiment = calibrate(recordings, window_s=4.0)
+        model = _model_S_j(response, experiment)
+        error = experiment.S_j_band_mean - model.S_j_band_mean
+        U, k = experiment.S_j_band_mean_uncertainty, experiment.coverage_factor
+        assert 0 < U < 0.01 * model.S_j_band_mean and 2.0 < k < 4.5
+        inside += abs(error) <= U
+        z.append(error / (U / k))
+    assert inside >= 8
+    assert 0.5 < float(np.sqrt(np.mean(np.square(z)))) < 1.6
 
 
 def _written(response, tmp_path, **plan):
@@ -245,3 +255,26 @@ def test_counts_and_mV_columns_read_with_their_header_scale(response, tmp_path) 
         assert np.allclose(one.accel_g, two.accel_g, rtol=1e-8)
         assert np.allclose(one.gyro_deg_s, two.gyro_deg_s, rtol=1e-8)
     shutil.rmtree(directory)
+
+
+def test_the_shipped_shaker_case_end_to_end(tmp_path, capsys) -> None:
+    """cases/l35-shaker.yaml (MPU-9250 chains, an imperfect shaker) on the beam model with
+    6 s recordings: the calibration recovers the model's S_j within its uncertainty, the
+    natural frequency within 1 % although the plan stops below it, and the drive's 2nd
+    harmonic at 140 Hz near the 137 Hz resonance shows at 250 - 140 = 110 Hz."""
+    recordings, out = tmp_path / "rec", tmp_path / "cal"
+    common = ["--set", "mesh.element=beam"]
+    shaker = ["shaker", "cases/l35-shaker.yaml", *common, "--set", "shaker.duration=6 s"]
+    assert main([*shaker, "--out", str(recordings)]) == 0
+    assert main(["calibrate", str(recordings), "--case", "cases/l35-shaker.yaml", *common,
+                 "--window", "2", "--out", str(out), "--no-plots"]) == 0  # fmt: skip
+    summary = json.loads((out / "summary.json").read_text())
+    e, m = summary["experimental"], summary["model"]
+    error = abs(e["S_j_band_mean_deg_s_per_G_s"] - m["S_j_band_mean_deg_s_per_G_s"])
+    assert error < e["S_j_band_mean_uncertainty_deg_s_per_G_s"]
+    assert e["natural_frequency_hz"] == pytest.approx(m["natural_frequency_hz"], rel=0.01)
+    with open(out / "sensitivity_experimental.csv", newline="") as fh:
+        rows = {(float(r["frequency_hz"]), float(r["level"])): r for r in csv.DictReader(fh)}
+    at70 = rows[(70.0, 1.2)]
+    assert float(at70["gyro_other_line_hz"]) == pytest.approx(110.0, abs=0.5)
+    assert float(at70["gyro_other_line_deg_s"]) > 0.1 * float(at70["omega_amplitude_deg_s"])

@@ -36,10 +36,11 @@ RUNS: dict[str, tuple[str, list[str]]] = {
     "l35-beam": ("cases/l35.yaml", ["--set", "mesh.element=beam"]),
     "l35-structural": ("cases/l35.yaml", ["--set", "harmonic.damping={structural: 0.04}"]),
     "l35-transient": ("cases/l35-transient.yaml", ["--set", "name=L-35"]),
+    "l35-shaker": ("cases/l35-shaker.yaml", ["--set", "mesh.element=beam"]),
 }
 #: runs compared with another run's baseline (the same design plus a new section: every
 #: number the baseline has must be unchanged)
-BASELINE_OF = {"l35-transient": "l35"}
+BASELINE_OF = {"l35-transient": "l35", "l35-shaker": "l35-beam"}
 STUDIES = {"table1": "cases/table1.yaml"}
 #: the study runs on a 2.5 mm hex20 mesh instead of 1 mm (same designs, same columns)
 STUDY_OVERRIDES = {"mesh": {"element": "hex20", "size": "2.5 mm", "thickness_layers": 1}}

@@ -25,8 +25,11 @@ file).
   sensitivity) against the input jerk 2 pi f x accelerometer amplitude (G/s), over the
   calibration set; least squares V = slope j + intercept: slope, intercept, R^2, Pearson's
   r, linearity = max |V - fit| / max V x 100 %.
-- S_j band mean: the mean of S_j over the calibration set; its uncertainty is expanded
-  (k = 2) from the windows' spreads: ``2 sqrt(sum(s_i^2 / n_w)) / n``.
+- S_j band mean: the mean of S_j over the calibration set's n recordings; its standard
+  uncertainty from the windows' spreads s_i, ``u = sqrt(sum(s_i^2 / n_w)) / n``, expanded
+  to 95 % coverage (GUM): ``U = k u`` with k Student's t at 97.5 % for the effective
+  degrees of freedom of Welch-Satterthwaite, ``(sum u_i^2)^2 / sum(u_i^4 / (n_w - 1))``,
+  u_i = s_i / sqrt(n_w) (a few noisy recordings with three windows each have few).
 - Natural frequency: an SDOF fit ``S_a(f) = C f / sqrt((1 - r^2)^2 + (2 z r)^2)``, r = f /
   f_n, to every recording's S_a with relative weights (scipy.optimize.curve_fit); its
   uncertainty is the square root of the covariance's diagonal (scaled by the residuals).
@@ -47,7 +50,10 @@ from fem.experiment.recordings import Recording, RecordingError
 WINDOW_NAMES = ("start", "middle", "end")
 SEARCH_FRACTION = 0.03  # the line is looked for within 3 % of the nominal frequency
 MIN_SEARCH_BINS = 3
-MIN_LINE_TO_NOISE = 10.0  # a line must exceed this many times the spectrum's median
+#: a line must exceed this many times the spectrum's median (noise alone reaches about 3
+#: in the few bins searched)
+MIN_LINE_TO_NOISE = 5.0
+OTHER_LINES_ABOVE_HZ = 1.0  # the other lines of the gyroscope are looked for above this
 FIXED_DAMPING = 0.02  # the damping assumed when the plan has no resonance peak
 DEFAULT_MV_PER_DEG_S = 5.0  # the paper's gyroscope (analog output), when nothing says
 AMPLITUDE_METHOD = "FFT with a Hann window and Grandke's interpolation between the two largest bins"
@@ -91,13 +97,21 @@ def hann_line(x: np.ndarray, rate_hz: float, nominal_hz: float) -> Line:
     return Line(float(amplitude), float((k + side * d) * df), float(spectrum[k] / noise))
 
 
-def strongest_line_hz(x: np.ndarray, rate_hz: float, above_hz: float) -> float:
-    """The frequency of the largest Hann-windowed FFT bin above ``above_hz``."""
+def strongest_line(
+    x: np.ndarray, rate_hz: float, above_hz: float, away_from_hz: float | None = None
+) -> tuple[float, float]:
+    """The frequency and amplitude of the largest Hann-windowed FFT bin above ``above_hz``
+    (and, with ``away_from_hz``, outside the search band around that frequency)."""
     n = x.size
-    spectrum = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(n)))
+    w = np.hanning(n)
+    spectrum = np.abs(np.fft.rfft((x - x.mean()) * w)) * 2 / w.sum()
     f = np.fft.rfftfreq(n, 1.0 / rate_hz)
     spectrum[f < above_hz] = 0.0
-    return float(f[int(np.argmax(spectrum))])
+    if away_from_hz is not None:
+        half = max(MIN_SEARCH_BINS * rate_hz / n, SEARCH_FRACTION * away_from_hz)
+        spectrum[np.abs(f - away_from_hz) <= half] = 0.0
+    k = int(np.argmax(spectrum))
+    return float(f[k]), float(spectrum[k])
 
 
 @dataclass(frozen=True)
@@ -111,6 +125,8 @@ class RecordingResult:
     accel_g: np.ndarray
     omega_deg_s: np.ndarray
     found_hz: np.ndarray  # the accelerometer's line frequency per window
+    other_line_hz: float  # the gyroscope's strongest line away from the excitation
+    other_line_deg_s: float  # (whole recording, above 1 Hz): aliases, harmonics, spurious
 
     @property
     def S_a(self) -> np.ndarray:
@@ -140,7 +156,7 @@ def analyse_recording(rec: Recording, window_s: float) -> RecordingResult:
             f"{rec.frequency_hz:g} Hz; give a longer --window"
         )
     f0 = rec.frequency_hz
-    strongest = strongest_line_hz(rec.accel_g, rate, 0.5 * f0)
+    strongest = strongest_line(rec.accel_g, rate, 0.5 * f0)[0]
     tolerance = max(SEARCH_FRACTION * f0, MIN_SEARCH_BINS * rate / n)
     if abs(strongest - f0) > tolerance:
         raise RecordingError(
@@ -160,15 +176,11 @@ def analyse_recording(rec: Recording, window_s: float) -> RecordingResult:
         accel.append(a.amplitude)
         omega.append(g.amplitude)
         found.append(a.frequency_hz)
+    other_hz, other = strongest_line(rec.gyro_deg_s, rate, OTHER_LINES_ABOVE_HZ, f0)
     return RecordingResult(
-        rec.file,
-        f0,
-        rec.level_g,
-        rec.calibration,
-        np.array(accel),
-        np.array(omega),
-        np.array(found),
-    )
+        rec.file, f0, rec.level_g, rec.calibration, np.array(accel), np.array(omega),
+        np.array(found), other_hz, other,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -280,13 +292,26 @@ class Experiment:
     gyro_mV_source: str
     curve: CurveFit
     S_j_band_mean: float  # (deg/s)/(G/s), over the calibration set
-    S_j_band_mean_uncertainty: float  # expanded, k = 2
+    S_j_band_mean_uncertainty: float  # expanded (95 %), k below
+    coverage_factor: float  # k of the expanded uncertainty (Student's t, 97.5 %)
     natural: NaturalFrequency
     peak_frequency_hz: float  # the plan frequency of the largest mean S_a
 
     @property
     def calibration_set(self) -> tuple[RecordingResult, ...]:
         return tuple(r for r in self.results if r.calibration)
+
+
+def expanded_uncertainty(spreads: np.ndarray, n_windows: int, n: int) -> tuple[float, float]:
+    """The 95 % expanded uncertainty of a mean of ``n`` window means and its coverage
+    factor (see the module docstring)."""
+    u_i2 = np.asarray(spreads, float) ** 2 / n_windows
+    u = float(np.sqrt(u_i2.sum())) / n
+    if u == 0:
+        return 0.0, 2.0
+    dof = u_i2.sum() ** 2 / np.sum(u_i2**2 / (n_windows - 1))
+    k = float(stats.t.ppf(0.975, dof))
+    return k * u, k
 
 
 def calibrate(
@@ -318,8 +343,7 @@ def calibrate(
     curve = calibration_fit(jerk, volt)
     s_j = np.array([r.S_j.mean() for r in cal])
     spread = np.array([r.S_j.std(ddof=1) if r.S_j.size > 1 else 0.0 for r in cal])
-    n_windows = len(WINDOW_NAMES)
-    uncertainty = 2 * np.sqrt(np.sum(spread**2 / n_windows)) / s_j.size
+    uncertainty, k = expanded_uncertainty(spread, len(WINDOW_NAMES), s_j.size)
     freqs = np.array([r.frequency_hz for r in results])
     S_a = np.array([r.S_a.mean() for r in results])
     natural = natural_frequency_fit(freqs, S_a)
@@ -332,7 +356,8 @@ def calibrate(
         source,
         curve,
         float(s_j.mean()),
-        float(uncertainty),
+        uncertainty,
+        k,
         natural,
         float(peak),
     )

@@ -51,6 +51,8 @@ def experiment_columns(exp: Experiment, model: Prediction | None = None) -> dict
         cols[f"{name}_spread"] = [float(values(r).std(ddof=1)) for r in rows]
     cols["gyro_mV"] = [float(r.omega_deg_s.mean()) * exp.gyro_mV_per_deg_s for r in rows]
     cols["found_frequency_hz"] = [float(r.found_hz.mean()) for r in rows]
+    cols["gyro_other_line_hz"] = [r.other_line_hz for r in rows]
+    cols["gyro_other_line_deg_s"] = [r.other_line_deg_s for r in rows]
     if model is not None:
         cols["model_S_a_deg_s_per_G"] = list(model.S_a)
         cols["model_S_j_deg_s_per_G_s"] = list(model.S_j)
@@ -71,6 +73,7 @@ def experiment_summary(exp: Experiment, model: Prediction | None = None) -> dict
             "r_squared": c.r_squared,
             "natural_frequency_hz": n.frequency_hz,
             "S_j_band_mean_uncertainty_deg_s_per_G_s": exp.S_j_band_mean_uncertainty,
+            "S_j_band_mean_coverage_factor": exp.coverage_factor,
             "S_j_band_mean_mV_per_G_s": exp.S_j_band_mean * exp.gyro_mV_per_deg_s,
             "calibration_intercept_mV": c.intercept_mV,
             "calibration_r": c.r,
@@ -82,6 +85,7 @@ def experiment_summary(exp: Experiment, model: Prediction | None = None) -> dict
             "damping_ratio_uncertainty": n.damping_uncertainty,
             "natural_frequency_method": n.method,
             "peak_response_frequency_hz": exp.peak_frequency_hz,
+            **_other_line(exp),
             "gyro_mV_per_deg_s": exp.gyro_mV_per_deg_s,
             "gyro_mV_per_deg_s_from": exp.gyro_mV_source,
             "recordings": len(exp.results),
@@ -104,6 +108,17 @@ def experiment_summary(exp: Experiment, model: Prediction | None = None) -> dict
             for key in EXPERIMENTAL_KEYS
         }
     return out
+
+
+def _other_line(exp: Experiment) -> dict:
+    """The recording whose gyroscope shows the strongest line away from its excitation,
+    relative to its fundamental (an alias of the resonance, a harmonic, a spurious line)."""
+    worst = max(exp.results, key=lambda r: r.other_line_deg_s / r.omega_deg_s.mean())
+    return {
+        "strongest_other_line_hz": worst.other_line_hz,
+        "strongest_other_line_ratio": worst.other_line_deg_s / float(worst.omega_deg_s.mean()),
+        "strongest_other_line_file": worst.file,
+    }
 
 
 def read_experimental(path: str | Path) -> dict[str, float]:
@@ -278,7 +293,8 @@ def report_text(exp: Experiment, model: Prediction | None, source: str) -> str:
         if key == "S_j_band_mean_deg_s_per_G_s":
             cell = (
                 f"| {label} | {e[key]:{fmt}} +- "
-                f"{e['S_j_band_mean_uncertainty_deg_s_per_G_s']:.2g} (k = 2) |"
+                f"{e['S_j_band_mean_uncertainty_deg_s_per_G_s']:.2g} (95 %, k = "
+                f"{e['S_j_band_mean_coverage_factor']:.3g}) |"
             )
         if key == "natural_frequency_hz":
             cell = f"| {label} | {e[key]:{fmt}} +- {e['natural_frequency_uncertainty_hz']:.2g} |"
@@ -293,6 +309,10 @@ def report_text(exp: Experiment, model: Prediction | None, source: str) -> str:
         "output.",
         f"Natural frequency: {e['natural_frequency_method']}; the largest S_a of the plan is at "
         f"{e['peak_response_frequency_hz']:g} Hz.",
+        f"Strongest gyroscope line away from the excitation: {e['strongest_other_line_hz']:.4g} "
+        f"Hz in {e['strongest_other_line_file']}, {e['strongest_other_line_ratio'] * 100:.3g} % "
+        "of its fundamental: a harmonic, a spurious line, or an alias (a response at f above "
+        "half the sampling rate fs appears at fs - f).",
         "",
         "## Per recording (means over the windows)",
         "",

@@ -24,6 +24,8 @@ import scipy.sparse as sp
 from fem.model import AXES
 from fem.solve.harmonic import full_transfer, modal_transfer
 
+DECAYED = 30.0  # the start-up transient is computed up to e^-30 of its start
+
 
 class GyroResponse:
     """The gyroscope rotation of an analysed case (an :class:`fem.pipeline.Analysis` with
@@ -75,6 +77,8 @@ class GyroResponse:
         t = np.asarray(t, float)
         out = np.zeros_like(t)
         for i in range(wn.size):  # a handful of modes, each vectorised over time
-            decay = np.exp(-z[i] * wn[i] * t)
-            out += decay * (a_cos[i] * np.cos(wd[i] * t) + a_sin[i] * np.sin(wd[i] * t))
+            alive = t < DECAYED / (z[i] * wn[i])  # e^-30: the rest is below 1e-13
+            ti = t[alive]
+            decay = np.exp(-z[i] * wn[i] * ti)
+            out[alive] += decay * (a_cos[i] * np.cos(wd[i] * ti) + a_sin[i] * np.sin(wd[i] * ti))
         return out

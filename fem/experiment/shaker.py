@@ -11,8 +11,9 @@ plan's spurious line seen directly by the gyroscope. Both signals go through the
 measurement chains (:func:`fem.transient.chain.measure`: filter and delay, noise,
 saturation, quantisation), sampled at the plan's rate, which replaces the chains' own
 output rate (the data acquisition's rate is the recording's). An ideal chain is sampled
-exactly; a chain with a filter or a delay runs on a grid 40 points per period of the
-highest component fine (an integer multiple of the sampling rate).
+exactly; a chain with a filter runs on one grid for every recording, of at least 40
+points per period of the plan's highest frequency (an integer multiple of the sampling
+rate), and the chain's delay is applied to the exact signals (:func:`output_delay`).
 
 Random numbers (phases, level scatter, chain noise) come from ``numpy.random.
 default_rng([seed, recording number, stream])``: a plan with the same seed gives the same
@@ -31,28 +32,44 @@ from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
 from fem.experiment.plan import ShakerPlan
 from fem.experiment.recordings import Recording
 from fem.experiment.response import GyroResponse
-from fem.transient.chain import measure
+from fem.transient.chain import butterworth_delay, measure
 from fem.transient.presets import InstrumentChain
 
-POINTS_PER_PERIOD = 40  # of the highest component, on the grid a non-ideal chain runs on
+POINTS_PER_PERIOD = 40  # of the plan's highest frequency, on a non-ideal chain's grid
 
 
 def recording_name(index: int, freq_hz: float, level_g: float) -> str:
     return f"rec-{index:03d}-{freq_hz:g}Hz-{level_g:.4g}G.csv"
 
 
-def fine_factor(chain: InstrumentChain, sampling_hz: float, top_hz: float) -> int:
+def output_delay(chain: InstrumentChain) -> tuple[float, InstrumentChain]:
+    """The pure delay a chain adds after its low-pass (its datasheet delay less the
+    filter's own), and the chain without it: the shaker applies that delay to its exact
+    signals instead of letting :func:`~fem.transient.chain.measure` interpolate them (the
+    linear interpolation would lose up to (w dt)^2 / 8 of the amplitude)."""
+    filtered = butterworth_delay(chain.bandwidth_hz) if chain.bandwidth_hz is not None else 0.0
+    return max((chain.delay_s or 0.0) - filtered, 0.0), replace(chain, delay_s=None)
+
+
+def fine_factor(chain: InstrumentChain, sampling_hz: float, freq_hz: float) -> int:
     """How many grid points per output sample the chain's input needs."""
-    if chain.bandwidth_hz is None and not chain.delay_s:
+    if chain.bandwidth_hz is None:
         return 1
-    return max(2, math.ceil(POINTS_PER_PERIOD * top_hz / sampling_hz))
+    return max(2, math.ceil(POINTS_PER_PERIOD * freq_hz / sampling_hz))
 
 
 def base_signal(freq_hz: float, amplitudes: np.ndarray, t: np.ndarray) -> np.ndarray:
     """The base acceleration (m/s^2): component k (from 1) is ``Re(amplitudes[k-1]
     e^{i k w t})``."""
-    w = 2 * np.pi * freq_hz * np.arange(1, amplitudes.size + 1)
-    return (np.exp(1j * np.outer(t, w)) @ amplitudes).real
+    return _sines(2 * np.pi * freq_hz * np.arange(1, amplitudes.size + 1), amplitudes, t)
+
+
+def _sines(w: np.ndarray, amplitudes: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """sum_k Re(amplitudes[k] e^{i w[k] t})."""
+    out = np.zeros_like(t)
+    for wk, ak in zip(w, amplitudes, strict=True):
+        out += abs(ak) * np.cos(wk * t + np.angle(ak))
+    return out
 
 
 def gyro_signal(
@@ -67,7 +84,7 @@ def gyro_signal(
     frequency) plus its start-up transient."""
     orders = np.arange(1, amplitudes.size + 1)
     w = 2 * np.pi * freq_hz * orders
-    out = (np.exp(1j * np.outer(t, w)) @ (1j * w * theta * amplitudes)).real
+    out = _sines(w, 1j * w * theta * amplitudes, t)
     for k, amplitude in zip(orders, amplitudes, strict=True):
         out += response.startup_rate(freq_hz * k, amplitude, t)
     return out
@@ -96,7 +113,6 @@ def shake(
     out: list[Recording] = []
     index = 0
     for i, f in enumerate(freqs):
-        top = f * orders[-1]
         for level in plan.levels:
             index += 1
             rng = np.random.default_rng([plan.seed, index, 0])
@@ -106,18 +122,21 @@ def shake(
             spurious_phase = rng.uniform(0, 2 * np.pi)
             channels = {}
             for name, chain, stream in (("gyro", gyro, 1), ("accel", accel, 2)):
-                m = fine_factor(chain, plan.sampling_hz, top)
+                delay, chain = output_delay(chain)
+                m = fine_factor(chain, plan.sampling_hz, freqs.max())
                 dt = 1.0 / (plan.sampling_hz * m)
                 t = np.arange((skip + n_out - 1) * m + 1) * dt
+                ts = np.maximum(t - delay, 0.0)  # the chain's output delay, exactly
                 ideal = (
-                    base_signal(f, amplitudes, t)
+                    base_signal(f, amplitudes, ts)
                     if name == "accel"
-                    else gyro_signal(response, f, amplitudes, theta[i], t)
+                    else gyro_signal(response, f, amplitudes, theta[i], ts)
                 )
                 if name == "gyro" and imp.spurious_hz is not None and imp.spurious_rad_s:
                     ideal += imp.spurious_rad_s * np.cos(
-                        2 * np.pi * imp.spurious_hz * t + spurious_phase
+                        2 * np.pi * imp.spurious_hz * ts + spurious_phase
                     )
+                ideal[t < delay] = 0.0  # at rest before the shaker starts
                 measured = measure(
                     chain, ideal, dt, np.random.default_rng([plan.seed, index, stream])
                 )
