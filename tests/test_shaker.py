@@ -178,3 +178,13 @@ def test_shaker_without_a_harmonic_section_is_one_sentence(tmp_path, capsys) -> 
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("error: harmonic:") and "damping" in err[-1]
     assert not out.exists()
+
+
+def test_a_plan_too_large_to_write_is_refused_before_solving(tmp_path, capsys) -> None:
+    out = tmp_path / "rec"
+    plan = "shaker={duration: 100000 s, sampling: 10 kHz}"
+    args = ["shaker", "cases/l35.yaml", "--set", BEAM[0], "--set", plan, "--out", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("error: shaker:") and "GB of CSV" in err and "--force" in err
+    assert not out.exists()

@@ -58,7 +58,7 @@ def write_shaker(case, stage: Path, force: bool, sha: str) -> dict:
     """Solve, shake and write the recordings and shaker.json into ``stage``."""
     from fem.constants import RAD_TO_DEG, STANDARD_GRAVITY
     from fem.errors import CaseError
-    from fem.experiment.plan import ShakerPlan
+    from fem.experiment.plan import MAX_CSV_BYTES, ShakerPlan
     from fem.experiment.recordings import write_recordings
     from fem.experiment.response import GyroResponse
     from fem.experiment.shaker import shake
@@ -72,6 +72,14 @@ def write_shaker(case, stage: Path, force: bool, sha: str) -> dict:
             "direction; add harmonic: {range: [0 Hz, 300 Hz], damping: {ratio: 0.02}}.",
         )
     plan = case.shaker or ShakerPlan()
+    if plan.csv_bytes > MAX_CSV_BYTES and not force:
+        raise CaseError(
+            "shaker",
+            f"the plan's {plan.n_recordings} recordings of {plan.duration_s:g} s at "
+            f"{plan.sampling_hz:g} Hz would write about {plan.csv_bytes / 1e9:.3g} GB of CSV "
+            f"(the limit is {MAX_CSV_BYTES / 1e9:g} GB); shorten shaker.duration, lower "
+            "shaker.sampling or thin the plan, or give --force.",
+        )
     analysis = analyse(
         dataclasses.replace(case, transient=None),
         echo=echo,

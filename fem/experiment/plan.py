@@ -60,3 +60,16 @@ class ShakerPlan:
     @property
     def n_recordings(self) -> int:
         return len(self.frequencies_hz) * len(self.levels)
+
+    @property
+    def samples(self) -> int:
+        """Samples of all recordings (per channel)."""
+        return self.n_recordings * int(round(self.duration_s * self.sampling_hz))
+
+    @property
+    def csv_bytes(self) -> float:
+        """The recordings' size on disk (about 45 bytes a row of three columns)."""
+        return 45.0 * self.samples
+
+
+MAX_CSV_BYTES = 2e9  # a plan writing more is refused unless forced (the paper's: 81 MB)
