@@ -99,16 +99,7 @@ def test_the_start_up_transient_matches_the_time_integrator(response: GyroRespon
     theta = response.theta_per_accel([f])
     ours = gyro_signal(response, f, amplitude, theta, t)
     accel = (amplitude[0] * np.exp(2j * np.pi * f * t)).real
-    r = response
-    integrated = modal_response(
-        r._omega_n,
-        r._ratios,
-        r._shapes_out[None, :],
-        r._gamma,
-        np.atleast_1d(r._readout @ r._static - r._shapes_out @ (r._gamma / r._omega_n**2)),
-        accel,
-        dt,
-    ).velocity[0]
+    integrated = modal_response(*response.modal_readout(), accel, dt).velocity[0]
     scale = np.max(np.abs(integrated))
     assert np.max(np.abs(ours - integrated)) < 2e-3 * scale
     steady = gyro_signal(response, f, amplitude, theta, t + 100.0)  # long after: no transient

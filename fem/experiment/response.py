@@ -49,6 +49,15 @@ class GyroResponse:
     def natural_frequencies_hz(self) -> np.ndarray:
         return np.asarray(self._modal.frequencies_hz, float)
 
+    def modal_readout(self) -> tuple[np.ndarray, ...]:
+        """The modal model of the readout, as :func:`fem.transient.integrate.modal_response`
+        takes it: natural frequencies (rad/s), viscous ratios, ``R phi`` (1, k), ``gamma`` and
+        the static residual of the truncated modes ``R (K^-1 f - Phi Lambda^-1 gamma)``."""
+        residual = np.atleast_1d(self._readout @ self._static).astype(float) - self._shapes_out @ (
+            self._gamma / self._omega_n**2
+        )
+        return self._omega_n, self._ratios, self._shapes_out[None, :], self._gamma, residual
+
     def theta_per_accel(self, freqs_hz) -> np.ndarray:
         """Complex rotation (rad) per unit base acceleration (m/s^2) at each frequency."""
         f = np.atleast_1d(np.asarray(freqs_hz, float))
