@@ -40,8 +40,8 @@ def test_the_hann_line_is_exact_between_bins(f0: float) -> None:
     t = np.arange(2500) / 250.0
     x = 0.7 * np.cos(2 * np.pi * f0 * t + 0.3) + 0.05 * np.cos(2 * np.pi * 2.5 * t)
     line = hann_line(x, 250.0, round(f0))
-    assert line.amplitude == pytest.approx(0.7, rel=2e-4)
-    assert line.frequency_hz == pytest.approx(f0, abs=2e-4)
+    assert line.amplitude == pytest.approx(0.7, rel=1e-6)
+    assert line.frequency_hz == pytest.approx(f0, abs=1e-6)
 
 
 def _model_S_j(response, experiment):
@@ -278,3 +278,16 @@ def test_the_shipped_shaker_case_end_to_end(tmp_path, capsys) -> None:
     at70 = rows[(70.0, 1.2)]
     assert float(at70["gyro_other_line_hz"]) == pytest.approx(110.0, abs=0.5)
     assert float(at70["gyro_other_line_deg_s"]) > 0.1 * float(at70["omega_amplitude_deg_s"])
+
+
+def test_an_off_nominal_shaker_frequency_is_found(response) -> None:
+    """The shaker runs at 20.37 Hz while the index says 20 Hz: the line is found at its
+    true frequency and S_j, which divides by it, is still the model's at 20.37 Hz."""
+    plan = ShakerPlan(frequencies_hz=(20.37, 30.0, 40.0), levels=(0.5 * G,), duration_s=6.0,
+                      settling_s=1.0, calibration_hz=(20.37, 30.0, 40.0))  # fmt: skip
+    recordings = shake(response, plan, IDEAL, IDEAL, 5.0)
+    recordings[0] = replace(recordings[0], frequency_hz=20.0)
+    result = calibrate(recordings, window_s=2.0).results[0]
+    assert result.found_hz == pytest.approx(20.37, abs=1e-6)
+    model = predict(response, calibrate(shake(response, plan, IDEAL, IDEAL, 5.0), 2.0), "x")
+    assert result.S_j.mean() == pytest.approx(model.S_j[0], rel=1e-4)

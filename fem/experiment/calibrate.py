@@ -19,12 +19,12 @@ whose gyroscope shows no line there above its noise, is refused (one sentence na
 file).
 
 - S_a = gyroscope amplitude (deg/s) / accelerometer amplitude (G); S_j = S_a / (2 pi f)
-  ((deg/s)/(G/s)); each is the mean over the windows, with the windows' standard
-  deviation as its spread.
+  ((deg/s)/(G/s)), f the accelerometer's line frequency as found in the window; each is
+  the mean over the windows, with the windows' standard deviation as its spread.
 - Calibration curve: the gyroscope amplitude in mV (deg/s times the gyroscope's
-  sensitivity) against the input jerk 2 pi f x accelerometer amplitude (G/s), over the
-  calibration set; least squares V = slope j + intercept: slope, intercept, R^2, Pearson's
-  r, linearity = max |V - fit| / max V x 100 %.
+  sensitivity) against the input jerk 2 pi f x accelerometer amplitude (G/s, f as found),
+  over the calibration set; least squares V = slope j + intercept: slope, intercept,
+  R^2, Pearson's r, linearity = max |V - fit| / max V x 100 %.
 - S_j band mean: the mean of S_j over the calibration set's n recordings; its standard
   uncertainty from the windows' spreads s_i, ``u = sqrt(sum(s_i^2 / n_w)) / n``, expanded
   to 95 % coverage (GUM): ``U = k u`` with k Student's t at 97.5 % for the effective
@@ -75,11 +75,16 @@ def window_slices(n: int, rate_hz: float, length_s: float) -> list[slice]:
     return [slice(0, m), slice(mid, mid + m), slice(n - m, n)]
 
 
+def periodic_hann(n: int) -> np.ndarray:
+    """The DFT-even (periodic) Hann window, for which Grandke's interpolation is exact."""
+    return 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n) / n)
+
+
 def hann_line(x: np.ndarray, rate_hz: float, nominal_hz: float) -> Line:
     """The amplitude and frequency of the sine near ``nominal_hz`` in ``x`` (Hann window,
     Grandke's interpolation; see the module docstring)."""
     n = x.size
-    w = np.hanning(n)
+    w = periodic_hann(n)
     spectrum = np.abs(np.fft.rfft((x - x.mean()) * w))
     df = rate_hz / n
     k0 = nominal_hz / df
@@ -103,7 +108,7 @@ def strongest_line(
     """The frequency and amplitude of the largest Hann-windowed FFT bin above ``above_hz``
     (and, with ``away_from_hz``, outside the search band around that frequency)."""
     n = x.size
-    w = np.hanning(n)
+    w = periodic_hann(n)
     spectrum = np.abs(np.fft.rfft((x - x.mean()) * w)) * 2 / w.sum()
     f = np.fft.rfftfreq(n, 1.0 / rate_hz)
     spectrum[f < above_hz] = 0.0
@@ -134,11 +139,12 @@ class RecordingResult:
 
     @property
     def S_j(self) -> np.ndarray:
-        return self.S_a / (2 * np.pi * self.frequency_hz)
+        """S_a / w at the frequency found (a real shaker's is not exactly the nominal)."""
+        return self.S_a / (2 * np.pi * self.found_hz)
 
     @property
     def jerk_G_s(self) -> np.ndarray:
-        return 2 * np.pi * self.frequency_hz * self.accel_g
+        return 2 * np.pi * self.found_hz * self.accel_g
 
 
 def analyse_recording(rec: Recording, window_s: float) -> RecordingResult:

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from fem.errors import JerkfemError
-from fem.experiment.calibrate import AMPLITUDE_METHOD, Experiment, Prediction
+from fem.experiment.calibrate import AMPLITUDE_METHOD, Experiment, Prediction, periodic_hann
 from fem.experiment.recordings import Recording
 
 #: summary.json ``experimental`` keys (the contract; more keys may follow them)
@@ -254,7 +254,7 @@ def plot_spectrum(path: Path, rec: Recording, window_s: float) -> None:
         x = values[:n]
         axes[row, 0].plot(rec.time_s[:n], x, lw=0.5)
         axes[row, 0].set_ylabel(f"{'accelerometer' if row == 0 else 'gyroscope'} ({unit})")
-        w = np.hanning(n)
+        w = periodic_hann(n)
         amp = 2 * np.abs(np.fft.rfft((x - x.mean()) * w)) / w.sum()
         axes[row, 1].semilogy(np.fft.rfftfreq(n, 1 / rec.sampling_hz), amp, lw=0.6)
         axes[row, 1].set_ylabel(f"amplitude ({unit})")
