@@ -230,7 +230,7 @@ def test_a_malformed_recording_is_one_sentence_naming_the_file(
 
 
 def test_no_index_and_no_directory(tmp_path) -> None:
-    with pytest.raises(RecordingError, match="no such directory"):
+    with pytest.raises(RecordingError, match="is not a directory"):
         read_recordings(tmp_path / "none")
     with pytest.raises(RecordingError, match="has no index.csv"):
         read_recordings(tmp_path)

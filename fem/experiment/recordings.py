@@ -168,7 +168,7 @@ def read_index(directory: Path) -> list[dict]:
     directory = Path(directory)
     if not directory.is_dir():
         raise RecordingError(
-            f"{directory}: no such directory; give the directory that holds "
+            f"{directory}: is not a directory; give the directory that holds "
             "index.csv and the recordings (jerkfem shaker writes one)"
         )
     path = directory / INDEX
