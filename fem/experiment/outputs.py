@@ -161,14 +161,25 @@ def _by_level(exp: Experiment):
         yield level, rows
 
 
-def plot_amplitudes(path: Path, exp: Experiment) -> None:
-    """Fig. 16: the FFT peaks of the accelerometer and the gyroscope per level."""
+def plot_amplitudes(path: Path, exp: Experiment, model: Prediction | None = None) -> None:
+    """Fig. 16: the FFT peaks of the accelerometer and the gyroscope per level; with a
+    model, the gyroscope amplitude it predicts for the measured base acceleration."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    index = {id(r): i for i, r in enumerate(exp.results)}
     for level, rows in _by_level(exp):
         f = [r.frequency_hz for r in rows]
         axes[0].plot(f, [r.accel_g.mean() for r in rows], "o-", ms=3, label=f"{level:.3g} G")
         axes[1].plot(f, [r.omega_deg_s.mean() for r in rows], "o-", ms=3, label=f"{level:.3g} G")
+        if model is not None:
+            predicted = [model.S_a[index[id(r)]] * r.accel_g.mean() for r in rows]
+            label = (
+                f"model ({model.case_name})"
+                if level == rows[0].level_g
+                and not any(line.get_label().startswith("model") for line in axes[1].lines)
+                else None
+            )
+            axes[1].plot(f, predicted, "k-", lw=0.8, label=label)
     axes[0].set_ylabel("accelerometer amplitude (G)")
     axes[1].set_ylabel("gyroscope amplitude (deg/s)")
     for ax in axes:
@@ -362,7 +373,7 @@ def write_experiment(
     write_json(directory / "summary.json", summary)
     write_text(directory / "report.md", report_text(exp, model, source))
     if plots:
-        plot_amplitudes(directory / "experiment_amplitudes.png", exp)
+        plot_amplitudes(directory / "experiment_amplitudes.png", exp, model)
         plot_sensitivities(directory / "experiment_sensitivity.png", exp, model)
         plot_calibration(directory / "experiment_calibration.png", exp, model)
         target = min(recordings, key=lambda r: (abs(r.frequency_hz - 60.0), -r.level_g))
