@@ -8,10 +8,12 @@ from dataclasses import replace
 
 from fem.case.model import (
     DEFAULT_ACCELERATIONS,
+    AboveSurface,
     BaseBlock,
     CalibrationSpec,
     Case,
     Damping,
+    FromTip,
     Geometry,
     HarmonicSpec,
     Material,
@@ -43,11 +45,18 @@ def _material(m: MaterialSection) -> Material:
     return Material(m.youngs_modulus, m.poisson_ratio, m.density)
 
 
-def _point_mass(m: PointMassSection | None) -> PointMass | None:
+def _point_mass(m: PointMassSection | None, strip: Strip) -> PointMass | None:
+    """The point mass, its position in m (``{from_tip: d}`` is x = L - d, ``{above_surface:
+    h}`` is z = +-(t/2 + h) on the coupled surface)."""
     if m is None:
         return None
+    x, y, z = m.position
+    if isinstance(x, FromTip):
+        x = strip.length - x.distance
+    if isinstance(z, AboveSurface):
+        z = (1.0 if m.surface == "top" else -1.0) * (strip.thickness / 2 + z.height)
     return PointMass(
-        mass=m.mass, position=m.position, inertia=m.inertia, pinball_radius=m.pinball_radius,
+        mass=m.mass, position=(x, y, z), inertia=m.inertia, pinball_radius=m.pinball_radius,
         coupling=m.coupling, surface=m.surface,
     )  # fmt: skip
 
@@ -132,15 +141,13 @@ def build_case(m: CaseFile, raw: dict, source: str) -> Case:
     calibration_levels = m.calibration.accelerations
     if calibration_levels is None:
         calibration_levels = harmonic.accelerations if harmonic else DEFAULT_ACCELERATIONS
+    strip = Strip(c.length, c.width, c.thickness)
     return Case(
         name=m.name,
-        geometry=Geometry(
-            Strip(c.length, c.width, c.thickness),
-            None if b is None else BaseBlock(b.length, b.width, b.height),
-        ),
+        geometry=Geometry(strip, None if b is None else BaseBlock(b.length, b.width, b.height)),
         material=material,
         base_material=material if m.base_material is None else _material(m.base_material),
-        point_mass=_point_mass(m.point_mass),
+        point_mass=_point_mass(m.point_mass, strip),
         mesh=_mesh(m.mesh),
         modal=ModalSpec(m.modal.modes, m.modal.shift),
         static=StaticSpec(m.static.acceleration),

@@ -74,8 +74,26 @@ class Material:
 
 
 @dataclass(frozen=True)
+class FromTip:
+    """A point-mass x written as a distance from the strip's tip (``{from_tip: 5 mm}``):
+    x = geometry.cantilever.length - distance (m), so it follows the length."""
+
+    distance: float
+
+
+@dataclass(frozen=True)
+class AboveSurface:
+    """A point-mass z written as a height above the surface it couples to
+    (``{above_surface: 0 mm}``): z = +-(thickness / 2 + height) (m), so it follows the
+    thickness (+ for ``surface: top``, - for ``bottom``)."""
+
+    height: float
+
+
+@dataclass(frozen=True)
 class PointMass:
-    """The gyroscope: mass (kg) at ``position`` (m), coupled within ``pinball_radius``."""
+    """The gyroscope: mass (kg) at ``position`` (m; resolved when the case file gives it
+    relative to the strip, see :class:`FromTip`), coupled within ``pinball_radius``."""
 
     mass: float
     position: tuple[float, float, float]

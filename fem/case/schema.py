@@ -48,6 +48,8 @@ from fem.case.model import (
     REFERENCES,
     SET_ROLES,
     SURFACES,
+    AboveSurface,
+    FromTip,
     SetSelector,
 )
 from fem.case.overrides import join, steps_of
@@ -134,10 +136,35 @@ class MaterialSection(Section):
     density: Quantity("density", "density", "positive")
 
 
+_RELATIVE_COORDINATES = {0: ("from_tip", FromTip), 2: ("above_surface", AboveSurface)}
+"""Coordinates of a point mass that may follow the strip: x as a distance from the tip,
+z as a height above the surface it couples to (resolved in :mod:`fem.case.build`)."""
+
+
+def _position(value: Any) -> tuple[float | FromTip | AboveSurface, ...]:
+    """[x, y, z] lengths; x may be ``{from_tip: 5 mm}``, z ``{above_surface: 0 mm}``."""
+    items = items_of(value, "lengths [x, y, z]", 3)
+    position: list[float | FromTip | AboveSurface] = []
+    for i, item in enumerate(items):
+        sub = sub_key("", i)
+        if isinstance(item, dict) and i in _RELATIVE_COORDINATES:
+            name, kind = _RELATIVE_COORDINATES[i]
+            if list(item) != [name]:
+                fail(f"expected a length or {{{name}: LENGTH}} such as {{{name}: 5 mm}}, "
+                     f"got a mapping with keys {', '.join(map(str, item))}.", sub)  # fmt: skip
+            distance = quantity_value(
+                item[name], "length", "coordinate", "non_negative", sub_key(sub, name)
+            )
+            position.append(kind(distance))
+        else:
+            position.append(quantity_value(item, "length", "coordinate", sub=sub))
+    return tuple(position)
+
+
 class PointMassSection(Section):
     where: ClassVar[str] = "point_mass"
     mass: Quantity("mass", "mass", "positive")
-    position: QuantityList("length", "coordinate", "lengths [x, y, z]", length=3)
+    position: Checked(_position, tuple)
     inertia: (
         QuantityList("inertia", "inertia", "moments of inertia [Ixx, Iyy, Izz]", "non_negative", 3)
         | None
@@ -145,6 +172,16 @@ class PointMassSection(Section):
     pinball_radius: Length
     coupling: Choice(COUPLINGS) = "distributing"
     surface: Choice(SURFACES) = "top"
+
+    @model_validator(mode="after")
+    def _height_needs_a_surface(self) -> PointMassSection:
+        if isinstance(self.position[2], AboveSurface) and self.surface == "all":
+            fail(
+                "a height above the surface needs point_mass.surface: top or bottom; give z "
+                "as a length instead.",
+                "position[2].above_surface",
+            )
+        return self
 
 
 # --------------------------------------------------------------------------- mesh
