@@ -2,4 +2,4 @@
 parser and sets ``func`` to the function running it (returns the exit status)."""
 
 #: the sub-command modules, in the order ``jerkfem --help`` lists them
-COMMANDS = ("run", "check", "render", "study", "convergence", "transient")
+COMMANDS = ("run", "check", "render", "study", "convergence", "transient", "fit")
