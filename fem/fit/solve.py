@@ -26,12 +26,12 @@ from fem.fit.identify import Identifiability, identifiability
 STEP = 1e-4
 """Forward-difference step in the scaled parameters (a fraction of each range)."""
 EXACT = 1e-9
-"""The finish stops as soon as every relative residual is below this (far below
+"""A stage stops as soon as every relative residual is below this (far below
 :data:`fem.fit.identify.REACHED`): further steps would only polish round-off."""
 
 
 class _Exact(Exception):
-    """Raised inside the finish's residual function when the targets are met exactly."""
+    """Raised inside a stage's residual function when the targets are met exactly."""
 
     def __init__(self, x: np.ndarray):
         self.x = x
@@ -125,25 +125,36 @@ class Problem:
 
 
 def _stage(
-    problem: Problem, element: str, jacobian_element: str, x0: np.ndarray, finish: bool
+    problem: Problem,
+    element: str,
+    jacobian_element: str,
+    x0: np.ndarray,
+    finish: bool,
+    short: bool,
 ) -> Stage:
+    """A least-squares run from ``x0`` on ``element``, with the Jacobians of
+    ``jacobian_element``, stopped once the targets are met exactly; ``finish`` echoes each
+    evaluation; ``short`` allows only a few evaluations (a finish after a search)."""
     counts = problem.evaluator.counts
     before = counts.get(element, 0)
     t0 = time.perf_counter()
-    tol = dict(xtol=1e-8, ftol=1e-10, gtol=1e-10, max_nfev=20) if finish else dict(
-        xtol=1e-10, ftol=1e-12, gtol=1e-12, max_nfev=200
+    tol = dict(xtol=1e-8, ftol=1e-10, gtol=1e-10, max_nfev=20) if short else dict(
+        xtol=1e-9, ftol=1e-12, gtol=1e-12, max_nfev=200
     )  # fmt: skip
 
     def residuals(x: np.ndarray) -> np.ndarray:
         r = problem.residuals(x, element, loud=finish)
-        if finish and np.all(np.abs(r) < EXACT):
+        if np.all(np.abs(r) < EXACT):
             raise _Exact(np.array(x, float))
         return r
 
+    # the exact trust-region solver zig-zags on rank-deficient problems (more parameters than
+    # targets: 38 against 8 evaluations on a model problem); scipy's lsmr one needs n > 1
+    solver = "lsmr" if x0.size > 1 else "exact"
     try:
         result = least_squares(
             residuals, x0, jac=lambda x: problem.jacobian(x, jacobian_element),
-            bounds=(0.0, 1.0), method="trf", **tol,
+            bounds=(0.0, 1.0), method="trf", tr_solver=solver, **tol,
         )  # fmt: skip
         x, message = result.x, str(result.message)
     except _Exact as exact:
@@ -171,14 +182,18 @@ def fit(
     start = np.array([p.start for p in parameters])
     x0 = np.array([p.scaled(v) for p, v in zip(parameters, start, strict=True)])
     search = None
-    if search_element is not None and search_element != element:
+    if search_element == element:
+        search_element = None
+    if search_element is not None:
         echo(f"search on the {search_element} model ...")
-        search = _stage(problem, search_element, search_element, x0, finish=False)
+        search = _stage(problem, search_element, search_element, x0, finish=False, short=False)
         echo(f"search: {search.evaluations} {search_element} evaluations, {search.seconds:.1f} s "
              f"({search.message})")  # fmt: skip
         x0 = search.x
     echo(f"finish on {element} ...")
-    final = _stage(problem, element, search_element or element, x0, finish=True)
+    final = _stage(
+        problem, element, search_element or element, x0, finish=True, short=search is not None
+    )
     echo(f"finish: {final.evaluations} {element} evaluations, {final.seconds:.1f} s")
     echo(f"sensitivities on {element} ...")
     J = problem.jacobian(final.x, element)
