@@ -46,7 +46,8 @@ def test_fit_recovers_a_known_mass_and_fitted_yaml_reproduces_it(tmp_path, capsy
     f_target = _f1(case, ["point_mass.mass=7.3 g"])
     out = tmp_path / "fit"
     target = f"modal.frequencies_hz[0]={f_target!r} Hz"
-    record = _fit([str(case), "--target", target, "--vary", "point_mass.mass=3 g..10 g"], out)
+    # the case's 5 g is the lower bound: the search starts on it
+    record = _fit([str(case), "--target", target, "--vary", "point_mass.mass=5 g..10 g"], out)
     (param,) = record["parameters"]
     assert param["start"] == pytest.approx(5.0)
     assert param["value"] == pytest.approx(7.3, rel=1e-5)
@@ -86,7 +87,12 @@ def test_design_length_for_200_hz_with_the_mass_following_the_tip(tmp_path):
 def test_two_parameters_against_one_frequency_trade_off(tmp_path):
     case = _beam_case(tmp_path, "[{from_tip: 5 mm}, 0 mm, 0.25 mm]")
     args = [str(case), "--target", "modal.frequencies_hz[0]=120 Hz"]
-    args += ["--vary", "point_mass.mass=3 g..10 g", "--vary", "geometry.cantilever.length=30 mm..40 mm"]
+    args += [
+        "--vary",
+        "point_mass.mass=3 g..10 g",
+        "--vary",
+        "geometry.cantilever.length=30 mm..40 mm",
+    ]
     record = _fit(args, tmp_path / "two")
     assert abs(record["targets"][0]["residual"]) < 1e-6
     ident = record["identifiability"]
@@ -115,7 +121,9 @@ def test_target_from_a_calibration_results_directory(tmp_path):
     (cal / "summary.json").write_text(json.dumps({"experimental": experimental}))
     case = _beam_case(tmp_path)
     target = f"modal.frequencies_hz[0]={cal}:experimental.natural_frequency_hz"
-    record = _fit([str(case), "--target", target, "--vary", "point_mass.mass=3 g..10 g"], tmp_path / "f")
+    record = _fit(
+        [str(case), "--target", target, "--vary", "point_mass.mass=3 g..10 g"], tmp_path / "f"
+    )
     assert record["targets"][0]["target"] == 120.0
     assert record["targets"][0]["value"] == pytest.approx(120.0, rel=1e-6)
 
@@ -128,7 +136,7 @@ def test_finish_on_the_solid_element_recovers_its_own_parameter(tmp_path):
     f_target = _f1(case, ["point_mass.mass=1.6 g"])
     out = tmp_path / "solid"
     target = f"modal.frequencies_hz[0]={f_target!r} Hz"
-    record = _fit([str(case), "--target", target, "--vary", "point_mass.mass=0.5 g..3 g"], out)
+    record = _fit([str(case), "--target", target, "--vary", "point_mass.mass=1 g..3 g"], out)
     assert record["element"] == "hex8i" and record["search_element"] == "beam"
     assert record["parameters"][0]["value"] == pytest.approx(1.6, rel=1e-4)
     beam_optimum = record["parameters"][0]["search_value"]
@@ -142,7 +150,9 @@ def test_sweep_targets_keep_the_sweep(tmp_path):
     s_j = load_case(case, ["point_mass.mass=6 g"])
     s_j_target = float(analyse(s_j).harmonic.band.mean)
     target = f"sensitivity.S_j_band_mean_deg_s_per_G_s={s_j_target!r}"
-    record = _fit([str(case), "--target", target, "--vary", "point_mass.mass=3 g..10 g"], tmp_path / "s")
+    record = _fit(
+        [str(case), "--target", target, "--vary", "point_mass.mass=3 g..10 g"], tmp_path / "s"
+    )
     assert record["parameters"][0]["value"] == pytest.approx(6.0, rel=1e-4)
 
 
@@ -174,7 +184,10 @@ def test_position_relative_to_the_strip():
 
 
 BAD_ARGUMENTS = [
-    (["--vary", "point_mass.mas=3 g..10 g"], "--vary: 'point_mass.mas=3 g..10 g': 'mas' is not a key"),
+    (
+        ["--vary", "point_mass.mas=3 g..10 g"],
+        "--vary: 'point_mass.mas=3 g..10 g': 'mas' is not a key",
+    ),
     (["--vary", "mesh.element=1..2"], "not a numeric quantity"),
     (["--vary", "modal.modes=1..3"], "is a whole number or a switch"),
     (["--vary", "point_mass.mass=10 g..3 g"], "the lower bound must be below the upper one"),
@@ -189,8 +202,10 @@ BAD_ARGUMENTS = [
     (["--target", "foo.bar=1"], "'foo' is not a summary section"),
     (["--target", "experimental.natural_frequency_hz=111 Hz"], "come from measurements"),
     (["--target", "modal.frequencies_hz[0]=nowhere:experimental.x_hz"], "cannot read"),
-    (["--target", "sensitivity.S_j_band_mean_deg_s_per_G_s=0.05", "--set", "harmonic=null"],
-     "has no harmonic section"),  # fmt: skip
+    (
+        ["--target", "sensitivity.S_j_band_mean_deg_s_per_G_s=0.05", "--set", "harmonic=null"],
+        "has no harmonic section",
+    ),  # fmt: skip
 ]
 
 
@@ -206,3 +221,25 @@ def test_bad_arguments_are_one_sentence_and_exit_2(tmp_path, capsys, extra, mess
     assert message in err[-1]
     assert "Traceback" not in "\n".join(err)
     assert not (tmp_path / "out").exists()
+
+
+def test_fitted_yaml_keeps_the_file_or_writes_it_anew(tmp_path):
+    from fem.case import load_yaml
+    from fem.fit.fitted_case import fitted_yaml, relocated_paths
+
+    text = "# a comment\nname: x  # trailing\npoint_mass: {mass: 5 g, position: [1 mm, 0, 0]}\n"
+    raw = load_yaml(text, "t")
+    kept = fitted_yaml(text, raw, {"point_mass.mass": "7.5 g"}, "fitted\nby test")
+    assert kept.startswith("# fitted\n# by test\n# a comment\nname: x  # trailing\n")
+    assert "{mass: 7.5 g, position: [1 mm, 0, 0]}" in kept
+    # a key the file does not hold: the mapping is written anew, with the change
+    anew = fitted_yaml(text, raw, {"point_mass.inertia": "1e-9 kg*m^2"}, "h")
+    assert "comments are not kept" in anew and "# a comment" not in anew
+    assert load_yaml(anew, "t")["point_mass"] == {
+        "mass": "5 g", "position": ["1 mm", 0, 0], "inertia": "1e-9 kg*m^2"
+    }  # fmt: skip
+    # relative paths are rewritten to hold from the results directory
+    (tmp_path / "cases" / "meshes").mkdir(parents=True)
+    paths = {"mesh": {"file": "meshes/m.msh"}, "transient": {"record": "obspy-example:x"}}
+    moved = relocated_paths(paths, tmp_path / "cases", tmp_path / "results" / "fit")
+    assert moved == {"mesh.file": "../../cases/meshes/m.msh"}

@@ -151,12 +151,15 @@ def _stage(
     # the exact trust-region solver zig-zags on rank-deficient problems (more parameters than
     # targets: 38 against 8 evaluations on a model problem); scipy's lsmr one needs n > 1
     solver = "lsmr" if x0.size > 1 else "exact"
+    # least_squares sees u = x + 1 in [1, 2]: its first trust radius is |u0|, which for a
+    # start on the lower bound x0 = 0 would be zero (no step is ever accepted)
     try:
         result = least_squares(
-            residuals, x0, jac=lambda x: problem.jacobian(x, jacobian_element),
-            bounds=(0.0, 1.0), method="trf", tr_solver=solver, **tol,
+            lambda u: residuals(u - 1), np.asarray(x0, float) + 1,
+            jac=lambda u: problem.jacobian(u - 1, jacobian_element),
+            bounds=(1.0, 2.0), method="trf", tr_solver=solver, **tol,
         )  # fmt: skip
-        x, message = result.x, str(result.message)
+        x, message = result.x - 1, str(result.message)
     except _Exact as exact:
         x, message = exact.x, f"every target met to {EXACT:g} (relative)"
     x = np.clip(x, 0.0, 1.0)
