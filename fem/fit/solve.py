@@ -163,10 +163,10 @@ def _stage(
     except _Exact as exact:
         x, message = exact.x, f"every target met to {EXACT:g} (relative)"
     x = np.clip(x, 0.0, 1.0)
-    residuals = problem.residuals(x, element)
-    values = problem.target * (1 + residuals)
+    final = problem.residuals(x, element)
+    values = problem.target * (1 + final)
     return Stage(
-        element, np.asarray(x0, float), x, values, residuals, counts.get(element, 0) - before,
+        element, np.asarray(x0, float), x, values, final, counts.get(element, 0) - before,
         time.perf_counter() - t0, message,
     )  # fmt: skip
 
