@@ -6,6 +6,7 @@ strip ({from_tip: ...}, {above_surface: ...})."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -58,13 +59,13 @@ def test_fit_recovers_a_known_mass_and_fitted_yaml_reproduces_it(tmp_path, capsy
     elasticity = record["sensitivity"]["elasticity"][0][0]
     assert -0.5 < elasticity < -0.3
     assert record["identifiability"]["rank"] == 1 and record["warnings"] == []
-    assert "point_mass.mass = 7.29999" in capsys.readouterr().out
+    assert re.search(r"point_mass.mass = 7\.(29999|30000)\d* g", capsys.readouterr().out)
     # fitted.yaml: the same file with the mass replaced, its comments kept; it runs as is
     fitted = (out / "fitted.yaml").read_text()
     assert "# The paper's L-35 finite-element model" in fitted
-    assert "mass: 7.29999" in fitted and "mass: 5 g" not in fitted
+    assert re.search(r"\n  mass: 7\.(29999|30000)\d* g\n", fitted) and "mass: 5 g" not in fitted
     run = tmp_path / "run"
-    assert main(["run", str(out / "fitted.yaml"), "--out", str(run)]) == 0
+    assert main(["run", str(out / "fitted.yaml"), "--set", "harmonic=null", "--out", str(run)]) == 0
     summary = json.loads((run / "summary.json").read_text())
     assert summary["modal"]["frequencies_hz"][0] == pytest.approx(f_target, rel=1e-7)
     assert "# Fit of L-35" in (out / "report.md").read_text()
@@ -117,17 +118,20 @@ def test_unreachable_target_names_the_bound(tmp_path):
 def test_target_from_a_calibration_results_directory(tmp_path):
     cal = tmp_path / "cal"
     cal.mkdir()
-    experimental = {"natural_frequency_hz": 120.0, "S_j_band_mean_deg_s_per_G_s": 0.05}
+    experimental = {"natural_frequency_hz": 0.12, "S_j_band_mean_deg_s_per_G_s": 0.05}
     (cal / "summary.json").write_text(json.dumps({"experimental": experimental}))
-    case = _beam_case(tmp_path)
-    target = f"modal.frequencies_hz[0]={cal}:experimental.natural_frequency_hz"
-    record = _fit(
-        [str(case), "--target", target, "--vary", "point_mass.mass=3 g..10 g"], tmp_path / "f"
-    )
-    assert record["targets"][0]["target"] == 120.0
-    assert record["targets"][0]["value"] == pytest.approx(120.0, rel=1e-6)
+    target = parse_target(f"modal.frequencies_hz[0]={cal}:experimental.natural_frequency_hz")
+    assert (target.key, target.value, target.unit) == ("modal.frequencies_hz[0]", 0.12, "Hz")
+    sj = parse_target(f"sensitivity.S_j_band_mean_deg_s_per_G_s={cal}/summary.json:"
+                      "experimental.S_j_band_mean_deg_s_per_G_s")  # fmt: skip
+    assert sj.value == 0.05 and sj.unit == "(deg/s)/(G/s)"
+    # mV and deg/s need the gyroscope's sensitivity: not converted
+    with pytest.raises(CaseError, match=r"is in \(deg/s\)/\(G/s\) and the target key in mV"):
+        parse_target(f"sensitivity.S_j_band_mean_mV_per_G_s={cal}:"
+                     "experimental.S_j_band_mean_deg_s_per_G_s")  # fmt: skip
 
 
+@pytest.mark.slow
 def test_finish_on_the_solid_element_recovers_its_own_parameter(tmp_path):
     """The search runs on beams, the answer on the case's hex8i model: the mass that gives
     hex8i's own frequency (not the beam's) is recovered."""

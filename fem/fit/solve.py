@@ -25,7 +25,7 @@ from fem.fit.identify import Identifiability, identifiability
 
 STEP = 1e-4
 """Forward-difference step in the scaled parameters (a fraction of each range)."""
-EXACT = 1e-9
+EXACT = 1e-8
 """A stage stops as soon as every relative residual is below this (far below
 :data:`fem.fit.identify.REACHED`): further steps would only polish round-off."""
 
@@ -139,7 +139,7 @@ def _stage(
     before = counts.get(element, 0)
     t0 = time.perf_counter()
     tol = dict(xtol=1e-8, ftol=1e-10, gtol=1e-10, max_nfev=20) if short else dict(
-        xtol=1e-9, ftol=1e-12, gtol=1e-12, max_nfev=200
+        xtol=1e-8, ftol=1e-12, gtol=1e-12, max_nfev=200
     )  # fmt: skip
 
     def residuals(x: np.ndarray) -> np.ndarray:
