@@ -9,6 +9,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fem.case import load_case
@@ -247,3 +248,26 @@ def test_fitted_yaml_keeps_the_file_or_writes_it_anew(tmp_path):
     paths = {"mesh": {"file": "meshes/m.msh"}, "transient": {"record": "obspy-example:x"}}
     moved = relocated_paths(paths, tmp_path / "cases", tmp_path / "results" / "fit")
     assert moved == {"mesh.file": "../../cases/meshes/m.msh"}
+
+
+def test_identifiability_of_model_jacobians():
+    from fem.fit import Parameter, Target, identifiability
+
+    ps = [Parameter(k, "g", 0.0, 1.0, 0.5, "") for k in ("a", "b", "c")]
+    ts = [Target(f"t{i}_hz", 1.0, "Hz", "", "") for i in range(3)]
+    x = np.array([0.5, 0.5, 1.0])
+    # independent columns: full rank, no warning; condition number = ratio of the scales
+    well = identifiability(np.diag([1.0, 2.0, 4.0]), ps, ts, np.zeros(3), x)
+    assert well.rank == 3 and well.condition_number == pytest.approx(4.0) and not well.warnings
+    assert np.allclose(well.correlation, np.eye(3))
+    # b has no effect, a and c nearly interchangeable, t2 missed with c at its upper bound
+    J = np.array([[1.0, 0.0, 1.0], [1.0, 0.0, 1.05], [0.5, 0.0, 0.5]])
+    bad = identifiability(J, ps, ts, np.array([0.0, 0.0, 0.02]), x)
+    assert bad.rank == 2
+    assert any(w.startswith("no target depends on b") for w in bad.warnings)
+    assert any(w.startswith("a and c are nearly interchangeable") for w in bad.warnings)
+    missed = [w for w in bad.warnings if "cannot be reached" in w]
+    assert missed == [
+        "target t2_hz = 1 Hz cannot be reached inside the bounds: the best is 1.02 Hz (+2 %), "
+        "with c at its upper bound (1 g); widen the bounds or vary another key."
+    ]

@@ -74,10 +74,15 @@ def identifiability(
         for k in range(j + 1, n):
             if not (dead[j] or dead[k]) and abs(correlation[j, k]) >= CORRELATED:
                 pairs.append((j, k))
+                names = f"{parameters[j].key} and {parameters[k].key}"
+                how = f"correlation {correlation[j, k]:+.3f}"
                 warnings.append(
-                    f"{parameters[j].key} and {parameters[k].key} trade off (correlation "
-                    f"{correlation[j, k]:+.3f}): the targets fix a combination of them, not "
+                    f"{names} trade off ({how}): the targets fix a combination of them, not "
                     "each; fix one of them, or add a target that depends on them differently."
+                    if rank < n - int(dead.sum())
+                    else f"{names} are nearly interchangeable ({how}, condition number "
+                    f"{condition:.3g}): the targets determine them only weakly, so a small "
+                    "error in a target moves both a lot; treat them with care."
                 )
     if rank < n - int(dead.sum()) and not pairs:
         warnings.append(
@@ -104,6 +109,7 @@ def unreached(
     for t, r in zip(targets, residuals, strict=True):
         if abs(r) < REACHED:
             continue
+        unit = f" {t.unit}" if t.unit else ""
         achieved = t.value * (1 + r)
         why = (
             "with " + " and ".join(at_bounds) + "; widen the bounds or vary another key"
@@ -112,7 +118,7 @@ def unreached(
             "check the targets or vary more keys"
         )
         out.append(
-            f"target {t.key} = {t.value:.6g} {t.unit} cannot be reached inside the bounds: the "
-            f"best is {achieved:.6g} {t.unit} ({100 * r:+.3g} %), {why}."
+            f"target {t.key} = {t.value:.6g}{unit} cannot be reached inside the bounds: the "
+            f"best is {achieved:.6g}{unit} ({100 * r:+.3g} %), {why}."
         )
     return out
