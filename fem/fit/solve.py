@@ -25,7 +25,7 @@ from fem.fit.identify import Identifiability, identifiability
 
 STEP = 1e-4
 """Forward-difference step in the scaled parameters (a fraction of each range)."""
-EXACT = 1e-8
+EXACT = 1e-7
 """A stage stops as soon as every relative residual is below this (far below
 :data:`fem.fit.identify.REACHED`): further steps would only polish round-off."""
 
