@@ -237,6 +237,9 @@ def test_fitted_yaml_keeps_the_file_or_writes_it_anew(tmp_path):
     kept = fitted_yaml(text, raw, {"point_mass.mass": "7.5 g"}, "fitted\nby test")
     assert kept.startswith("# fitted\n# by test\n# a comment\nname: x  # trailing\n")
     assert "{mass: 7.5 g, position: [1 mm, 0, 0]}" in kept
+    moved = fitted_yaml(text, raw, {"point_mass.position[0]": {"from_tip": "5 mm"}}, "h")
+    assert 'position: [{"from_tip": "5 mm"}, 0, 0]}' in moved and "# a comment" in moved
+    assert load_yaml(moved, "t")["point_mass"]["position"][0] == {"from_tip": "5 mm"}
     # a key the file does not hold: the mapping is written anew, with the change
     anew = fitted_yaml(text, raw, {"point_mass.inertia": "1e-9 kg*m^2"}, "h")
     assert "comments are not kept" in anew and "# a comment" not in anew

@@ -1,6 +1,7 @@
 """``fitted.yaml``: the case file as written, with the fitted values put in its place.
 
-Each changed key that the file holds as a single value is replaced in the text itself (at
+Each changed key that the file holds as a single value (or a flow list or mapping such as
+``[30 mm, 0 mm, 0.25 mm]``) is replaced in the text itself by YAML flow text (at
 the position YAML reports for it), so comments, order and layout stay. A key the file
 does not hold (a default, or an override that replaces a whole section) makes the file
 be written anew from the case's mapping instead, with a header saying the comments were
@@ -28,8 +29,9 @@ PATH_KEYS = ("mesh.file", "transient.record")
 _PLAIN = re.compile(r"[A-Za-z0-9 ._+\-/*^()]+")
 
 
-def _scalar_node(root: yaml.Node | None, path: str) -> yaml.ScalarNode | None:
-    """The YAML node of the single value at ``path``, or None when the text has none."""
+def _value_node(root: yaml.Node | None, path: str) -> yaml.Node | None:
+    """The YAML node at ``path`` when its text can be replaced in place (a single value or
+    a flow collection such as ``[30 mm, 0 mm, 0.25 mm]``), else None."""
     node = root
     for step in steps_of(path):
         if isinstance(step, str) and isinstance(node, yaml.MappingNode):
@@ -38,7 +40,9 @@ def _scalar_node(root: yaml.Node | None, path: str) -> yaml.ScalarNode | None:
             node = node.value[step] if step < len(node.value) else None
         else:
             return None
-    return node if isinstance(node, yaml.ScalarNode) else None
+    if isinstance(node, yaml.ScalarNode) or getattr(node, "flow_style", False):
+        return node
+    return None
 
 
 def _yaml_text(value: Any) -> str:
@@ -76,8 +80,8 @@ def fitted_yaml(text: str, raw: Mapping, changes: Mapping[str, Any], header: str
         root = None
     spans = []
     for key, value in changes.items():
-        node = _scalar_node(root, key)
-        if node is None or isinstance(value, (dict, list)) or lookup(raw, key) is None:
+        node = _value_node(root, key)
+        if node is None or lookup(raw, key) is None:
             spans = None
             break
         spans.append((node.start_mark.index, node.end_mark.index, _yaml_text(value)))
@@ -88,7 +92,9 @@ def fitted_yaml(text: str, raw: Mapping, changes: Mapping[str, Any], header: str
     data = copy.deepcopy(dict(raw))
     for key, value in changes.items():
         apply_override(data, f"{key}={json.dumps(value)}")
-    body = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, default_flow_style=None)
+    body = yaml.safe_dump(
+        data, sort_keys=False, allow_unicode=True, default_flow_style=None, width=1000
+    )
     return (
         comment
         + "# (written anew from the case: the original file's comments are not kept)\n"
