@@ -132,7 +132,6 @@ def test_target_from_a_calibration_results_directory(tmp_path):
                      "experimental.S_j_band_mean_deg_s_per_G_s")  # fmt: skip
 
 
-@pytest.mark.slow
 def test_finish_on_the_solid_element_recovers_its_own_parameter(tmp_path):
     """The search runs on beams, the answer on the case's hex8i model: the mass that gives
     hex8i's own frequency (not the beam's) is recovered."""
