@@ -14,7 +14,8 @@ DOFs ``q`` to all of them:
 - ``rigid links`` (beams, :func:`rigid_link_reduction`): a node's 6 DOFs follow a
   master node's through a rigid offset.
 
-Reduced matrices are ``T^T A T``; a point mass on the reference node then contributes
+Reduced matrices are ``T^T A T`` (a principal submatrix when the mesh rows of T select
+DOFs: :func:`principal_submatrix`); a point mass on the reference node then contributes
 ``G^T M_ref G`` (distributing; docs/conventions.md). That term is a dense block over
 all coupled DOFs, so :meth:`Reduction.reduced_matrices` keeps it factored
 (:mod:`fem.solve.lowrank`) instead of adding it to the sparse M.
@@ -123,6 +124,21 @@ class Reduction:
         """Full DOF index of reference node ``reference``'s DOF ``local`` (0..5)."""
         return self.n_mesh_dofs + REFERENCE_DOFS * reference + local
 
+    def kept_mesh_dofs(self) -> np.ndarray | None:
+        """The mesh DOFs that are the reduced DOFs, ascending, when the mesh rows of T
+        are a selection (every reduced DOF is one mesh DOF with weight 1, every other
+        mesh DOF fixed: fixed supports, a distributing coupling); None otherwise (a rigid
+        coupling or a beam's offset link ties mesh DOFs to others)."""
+        T_mesh = self.T[: self.n_mesh_dofs]
+        per_row = np.diff(T_mesh.indptr)
+        if T_mesh.nnz != self.n_reduced or per_row.max(initial=0) > 1:
+            return None
+        if not (
+            np.all(T_mesh.data == 1.0) and np.array_equal(T_mesh.indices, np.arange(self.n_reduced))
+        ):
+            return None
+        return np.flatnonzero(per_row)
+
     def reduce(self, A: sp.spmatrix) -> sp.csr_matrix:
         """T^T A T for a full-space matrix (symmetric in, symmetric out)."""
         Tt = self.T.T.tocsr()
@@ -147,9 +163,13 @@ class Reduction:
         coupled DOF, and its term is kept factored (:mod:`fem.solve.lowrank`)."""
         n_mesh = self.n_mesh_dofs
         T_mesh = self.T[:n_mesh]
-        T_mesh_t = T_mesh.T.tocsr()
-        K_reduced = (T_mesh_t @ K @ T_mesh).tocsr()
-        M_sparse = (T_mesh_t @ M @ T_mesh).tocsr()
+        kept = self.kept_mesh_dofs()
+        if kept is not None:  # T_mesh selects DOFs: T^T A T is a principal submatrix
+            K_reduced, M_sparse = principal_submatrix(K, kept), principal_submatrix(M, kept)
+        else:
+            T_mesh_t = T_mesh.T.tocsr()
+            K_reduced = (T_mesh_t @ K @ T_mesh).tocsr()
+            M_sparse = (T_mesh_t @ M @ T_mesh).tocsr()
         if not reference_masses.size:
             return K_reduced, M_sparse
         U = self.T[n_mesh:].T.tocsc()
@@ -178,6 +198,17 @@ class Reduction:
             influence += self.T[first : first + 3].T @ (masses[:, None] * np.eye(3))
             total_mass += float(masses[2])
         return np.asarray(influence), total_mass
+
+
+def principal_submatrix(A: sp.spmatrix, kept: np.ndarray) -> sp.csr_matrix:
+    """``A[kept][:, kept]`` without stored zeros: the same matrix, entry for entry and in
+    the same (sorted) order, as ``P^T A P`` for the selection P with ``P[kept[j], j] = 1``,
+    by copying the kept rows' kept entries once instead of a sparse triple product
+    (measured on the L-35 at 1 mm: 0.03 s against 0.17 s for K and M)."""
+    sub = sp.csr_matrix(A)[kept][:, kept]
+    sub.eliminate_zeros()  # as the product does: it stores no exact zeros
+    sub.sort_indices()
+    return sub
 
 
 def build_reduction(

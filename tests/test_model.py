@@ -207,3 +207,33 @@ def test_check_prints_the_model_size_and_the_sweep_cost(capsys):
     model = build_model(load_case(L35, ["mesh.size=5 mm"]))
     assert f"{model.n_dofs} DOFs" in out
     assert "harmonic sweep:" in out
+
+
+def test_reduction_by_index_selection_equals_the_triple_product():
+    """Fixed supports and a distributing pinball leave the mesh rows of T a selection:
+    T^T K T is then taken as a principal submatrix, entry for entry and index for index
+    the matrix of the sparse triple product; a rigid pinball's rows are not a selection."""
+    import scipy.sparse as sp
+
+    from fem.constraints import Coupling, build_reduction, principal_submatrix
+
+    rng = np.random.default_rng(1)
+    points = rng.uniform(0.0, 1.0, size=(30, 3))
+    A = sp.random(90, 90, density=0.2, random_state=2, format="csr")
+    A = (A + A.T).tocsr()
+    A.data[::7] = 0.0  # stored zeros, which the product drops
+    ring = np.arange(10, 20)
+    for kind, selects in (("distributing", True), ("rigid", False)):
+        red = build_reduction(
+            points, np.arange(6), [Coupling(0, points[ring].mean(0), ring, kind)], 1
+        )
+        kept = red.kept_mesh_dofs()
+        assert (kept is not None) == selects
+        T = red.T[: red.n_mesh_dofs]
+        product = (T.T.tocsr() @ A @ T).tocsr()
+        reduced, _ = red.reduced_matrices(A, A, np.zeros(6))
+        assert np.array_equal(reduced.indptr, product.indptr)
+        assert np.array_equal(reduced.indices, product.indices)
+        assert np.array_equal(reduced.data, product.data)
+    sub = principal_submatrix(A, np.array([0, 3, 4, 8]))
+    assert np.array_equal(sub.toarray(), A.toarray()[np.ix_([0, 3, 4, 8], [0, 3, 4, 8])])
