@@ -204,8 +204,23 @@ t0 = time.perf_counter()
 pool.close()
 print(time.perf_counter() - t0)
 """
+_MODEL = """
+import sys, time
+from fem import constraints
+from fem.builders import build_model
+from fem.case import load_case
+OFF
+case = load_case(sys.argv[2], sys.argv[3:])
+build_model(case)  # numba's kernels loaded, pages touched
+t0 = time.perf_counter()
+build_model(case)
+print(time.perf_counter() - t0)
+"""
 #: name -> (snippet, code that keeps the optimisation on, code that switches it off)
 OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
+    "T^T K T as principal submatrices, no triple product (fem/constraints.py)": (
+        _MODEL, "", "constraints.Reduction.kept_mesh_dofs = lambda self: None",
+    ),
     "renderer worker ended at once after its results (fem/io/render_pool.py)": (
         _POOL, "",
         "RenderPool.close = lambda self, abort=False: "

@@ -220,26 +220,34 @@ def worker_factor(mesh: str, backend: str, complex_: bool) -> dict[str, Any]:
             "peak_rss_mb": peak_rss_mb(), "rss_before_mb": base}  # fmt: skip
 
 
-def worker_run(mesh: str, backend: str) -> dict[str, Any]:
-    """The whole ``jerkfem run`` CLI in a child process (warm numba cache)."""
+def worker_run(mesh: str, backend: str, extra: list[str] | None = None) -> dict[str, Any]:
+    """The whole ``jerkfem run`` CLI in a child process (warm numba cache), with ``extra``
+    overrides (``output.plots=false`` ...); its stages from ``timings.json``."""
     env = dict(os.environ)
     if backend != "auto":
         env["JERKFEM_LINEAR_SOLVER"] = backend
     exe = str(Path(sys.executable).with_name("jerkfem"))
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [exe, "run", str(CASE), "--out", tmp + "/out"]
-        for o in mesh_overrides(mesh):
+        for o in [*mesh_overrides(mesh), *(extra or [])]:
             cmd += ["--set", o]
+        load = os.getloadavg()[0]
         t = time.perf_counter()
         p = subprocess.run(cmd, capture_output=True, text=True, env=env, preexec_fn=limit_memory)
         wall = time.perf_counter() - t
         if p.returncode != 0:
             return {"error": p.stderr.strip().splitlines()[-1] if p.stderr else "failed"}
-        summary = json.loads(Path(tmp, "out", "summary.json").read_text())
+        out = Path(tmp, "out")
+        summary = json.loads((out / "summary.json").read_text())
+        timings = json.loads((out / "timings.json").read_text())
+        files = [f for f in out.rglob("*") if f.is_file()]
+        out_bytes = sum(f.stat().st_size for f in files)
     freqs = summary["modal"]["frequencies_hz"]
     return {"wall_s": wall, "cpu_s": cpu_s(resource.RUSAGE_CHILDREN),
             "peak_rss_mb": peak_rss_mb(resource.RUSAGE_CHILDREN), "freqs_hz": freqs,
-            "load_avg": os.getloadavg()[0], "stages": p.stderr.strip().splitlines()}  # fmt: skip
+            "load_avg": load, "stages_s": timings.get("stages_s", {}),
+            "renderer_s": timings.get("renderer_s", {}), "n_files": len(files),
+            "out_bytes": out_bytes}  # fmt: skip
 
 
 def worker_skfem(mesh: str) -> dict[str, Any]:
@@ -414,6 +422,194 @@ def worker_ccx(mesh: str, with_ssd: bool) -> dict[str, Any]:
     return out
 
 
+# --------------------------------------------------------------------------- the floor
+
+
+def machine_rates() -> dict[str, float]:
+    """Memory bandwidth (bytes/s: a numpy copy of a 256 MB array reads and writes it)
+    and dense flop rate (flops/s: a 2000 x 2000 matmul, 2 n^3), best of a few."""
+    a = np.ones(2**25)
+    b = np.empty_like(a)
+    copy = min(_timed(lambda: np.copyto(b, a)) for _ in range(5))
+    n = 2000
+    A = np.random.default_rng(0).standard_normal((n, n))
+    A @ A  # warm-up (threads, pages)
+    mm = min(_timed(lambda: A @ A) for _ in range(3))
+    return {"bandwidth_Bps": 2 * a.nbytes / copy, "flops": 2.0 * n**3 / mm}
+
+
+def _timed(fn) -> float:
+    t = time.perf_counter()
+    fn()
+    return time.perf_counter() - t
+
+
+class _Counting:
+    """A factorization that counts its solves (right-hand sides and calls)."""
+
+    def __init__(self, base):
+        self.base, self.calls, self.rhs = base, 0, 0
+        self.backend = getattr(base, "backend", "?")
+
+    def solve(self, b):
+        self.calls += 1
+        self.rhs += 1 if np.ndim(b) == 1 else int(np.shape(b)[1])
+        return self.base.solve(b)
+
+
+def worker_floor(mesh: str) -> dict[str, Any]:
+    """What each stage of the run moves and computes at this mesh (see ``floor_rows``):
+    nnz of the full and reduced K and M, the element count, the factor's nonzeros and
+    flops from PARDISO's own report, the solves of eigsh and of the static solve, and
+    the two stages the issue names timed both ways (reduction by index selection or
+    by the sparse triple product; PARDISO's analysis and numerical phases)."""
+    from fem import constraints
+    from fem.builders.solid import reference_masses
+    from fem.solve import pardiso
+    from fem.solve.modal import factor_shifted, solve_modal
+    from fem.solve.static import solve_static_shifted
+
+    build("2mm")
+    _warm_backend("auto")
+    case, model, t_build = build(mesh)
+    out: dict[str, Any] = {"n_dofs": model.n_dofs, "n_cells": model.mesh.n_cells,
+                           "nnz_K": int(model.K.nnz), "build_s": t_build}  # fmt: skip
+    # the full K, M again (the model keeps only the reduced ones) and the reduction both ways
+    from fem.assembly import assemble
+    from fem.material import IsotropicMaterial
+
+    mats = [IsotropicMaterial(m.youngs_modulus, m.poisson_ratio, m.density)
+            for m in (case.material, case.base_material)]  # fmt: skip
+    mid = np.zeros(model.mesh.n_cells, dtype=np.int64)
+    if "base" in model.mesh.cell_sets:
+        mid[model.mesh.cell_sets["base"]] = 1
+    out["assemble_s"] = min(
+        _timed(lambda: assemble(model.mesh, "hex20", mats, mid)) for _ in range(2)
+    )
+    K, M = assemble(model.mesh, "hex20", mats, mid)
+    out["nnz_K_full"], out["nnz_M_full"] = int(K.nnz), int(M.nnz)
+    red, masses = model.reduction, reference_masses(model.point_mass)
+    on = min(_timed(lambda: red.reduced_matrices(K, M, masses)) for _ in range(3))
+    keep = constraints.Reduction.kept_mesh_dofs
+    constraints.Reduction.kept_mesh_dofs = lambda self: None  # the triple product
+    try:
+        off = min(_timed(lambda: red.reduced_matrices(K, M, masses)) for _ in range(3))
+    finally:
+        constraints.Reduction.kept_mesh_dofs = keep
+    out["reduce_selection_s"], out["reduce_product_s"] = on, off
+    S = model.M.sparse if hasattr(model.M, "sparse") else model.M
+    out["nnz_M"] = int(S.nnz)
+    # the factorization: PARDISO's phases timed, its flop and fill report (iparm 18, 17)
+    phases: dict[int, float] = {}
+    original = pardiso.PardisoFactorization._call
+
+    def timed_call(self, phase, b, x, nrhs):
+        t = time.perf_counter()
+        original(self, phase, b, x, nrhs)
+        phases[phase] = phases.get(phase, 0.0) + time.perf_counter() - t
+
+    pardiso.PardisoFactorization._call = timed_call
+    try:
+        t = time.perf_counter()
+        lu, sigma = factor_shifted(model.K, model.M, None, "pardiso")
+        out["factor_s"] = time.perf_counter() - t
+    finally:
+        pardiso.PardisoFactorization._call = original
+    out["analysis_s"], out["numeric_s"] = phases.get(11, 0.0), phases.get(22, 0.0)
+    out.update(_scalar_fill(model.K, sigma, S))
+    counted = _Counting(lu)
+    t = time.perf_counter()
+    modal = solve_modal(model.K, model.M, case.modal.modes, model.influence,
+                        model.total_mass, sigma, "auto", 1e-12, counted)  # fmt: skip
+    out["eigsh_s"], out["eigsh_solves"] = time.perf_counter() - t, counted.rhs
+    x = np.random.default_rng(0).standard_normal(model.n_dofs)
+    out["one_solve_s"] = min(_timed(lambda: lu.solve(x)) for _ in range(5))
+    counted = _Counting(lu)
+    t = time.perf_counter()
+    solve_static_shifted(model.K, -model.influence[:, 2], counted)
+    out["static_s"], out["static_solves"] = time.perf_counter() - t, counted.rhs
+    out["n_modes"] = int(modal.frequencies_hz.size)
+    out.update(machine_rates())
+    return out
+
+
+def _scalar_fill(K, sigma: float, S) -> dict[str, float]:
+    """nnz(L) and the factorization's flops as PARDISO reports them for the scalar graph
+    (its VBSR mode, which jerkfem uses, counts blocks instead): one analysis phase of
+    K - sigma M without VBSR, same METIS ordering."""
+    from fem.solve import pardiso
+
+    original = pardiso.PardisoFactorization._call
+    report: dict[str, int] = {}
+
+    def analysis_only(self, phase, b, x, nrhs):
+        if phase == 11:
+            self.iparm[36] = 0  # scalar rows
+            self.iparm[18] = -1  # report the flops of the factorization
+            original(self, phase, b, x, nrhs)
+            report["nnz_L"], report["mflop"] = int(self.iparm[17]), int(self.iparm[18])
+            raise _AnalysisDone
+        original(self, phase, b, x, nrhs)
+
+    pardiso.PardisoFactorization._call = analysis_only
+    try:
+        pardiso.PardisoFactorization((K - sigma * S).tocsr(), "spd")
+    except _AnalysisDone:
+        pass
+    finally:
+        pardiso.PardisoFactorization._call = original
+    return {"factor_nnz": report.get("nnz_L", 0), "factor_flops": 1e6 * report.get("mflop", 0)}
+
+
+class _AnalysisDone(Exception):
+    pass
+
+
+def floor_rows(fl: dict[str, Any], stages: dict[str, float], out_bytes: float) -> list[tuple]:
+    """(stage, measured s, floor s, what the floor counts) for the run's stages.
+
+    The floor of a stage is the larger of its bytes over the memory bandwidth and its
+    flops over the dense flop rate, both measured on this machine by ``machine_rates``."""
+    bw, fr = fl["bandwidth_Bps"], fl["flops"]
+    nnz_full = fl["nnz_K_full"] + fl["nnz_M_full"]
+    nnz_red = fl["nnz_K"] + fl["nnz_M"]
+    # hex20, 27 points for K and M: per point and node pair 9 K entries (lambda, mu and
+    # the mu delta_ij dot product: ~27 flops) and one mass product (2 flops)
+    elem_flops = fl["n_cells"] * 27 * 20 * 20 * (27 + 2)
+    asm_bytes = 12 * nnz_full  # values (8) and column indices (4) written once
+    red_bytes = 12 * (nnz_full + nnz_red)  # read the full, write the reduced
+    factor_bytes = 8 * fl["factor_nnz"]
+    solve_bytes = 2 * factor_bytes  # forward and backward sweep read L once each
+    rows = [
+        ("assembly K, M (kernel + pattern)", stages.get("assemble model", float("nan")),
+         max(asm_bytes / bw, elem_flops / fr),
+         f"{elem_flops / 1e9:.2f} GFlop element kernels, {asm_bytes / 1e6:.0f} MB of CSR "
+         "written (includes the mesh, the reduction and numba's kernel loading)"),
+        ("  of which the reduction T^T K T", fl["reduce_selection_s"], red_bytes / bw,
+         f"{red_bytes / 1e6:.0f} MB read + written (triple product: "
+         f"{fl['reduce_product_s']:.3f} s)"),
+        ("factor K - sigma M", stages.get("factor K - sigma M", float("nan")),
+         fl["factor_flops"] / fr,
+         f"{fl['factor_flops'] / 1e9:.2f} GFlop, nnz(L) {fl['factor_nnz'] / 1e6:.1f} M; "
+         f"PARDISO analysis {fl['analysis_s']:.2f} s + numeric {fl['numeric_s']:.2f} s"),
+        ("modal solve (eigsh)", stages.get("modal solve", float("nan")),
+         fl["eigsh_solves"] * solve_bytes / bw,
+         f"{fl['eigsh_solves']} solves x {solve_bytes / 1e6:.0f} MB of factor read "
+         f"(one solve measured {fl['one_solve_s'] * 1e3:.0f} ms)"),
+        ("static solve (CG on the shifted factor)", stages.get("static solve", float("nan")),
+         fl["static_solves"] * (solve_bytes + 12 * fl["nnz_K"]) / bw,
+         f"{fl['static_solves']} solves + K products"),
+        ("harmonic sweep, closed forms",
+         stages.get("harmonic sweep", 0.0) + stages.get("closed forms", 0.0), 0.0,
+         "modal superposition: kB of data; closed forms: a few scalar formulas"),
+        ("tables, VTU, report (files)",
+         sum(stages.get(k, 0.0) for k in ("write modes", "write harmonic tables",
+                                          "write report.md", "write report.html")),
+         out_bytes / bw, f"{out_bytes / 1e6:.1f} MB written (page cache: memory speed)"),
+    ]  # fmt: skip
+    return rows
+
+
 # --------------------------------------------------------------------------- driver
 
 
@@ -456,7 +652,9 @@ def run_worker(spec: dict[str, Any]) -> None:
     elif task == "factor":
         r = worker_factor(spec["mesh"], spec["backend"], spec["complex"])
     elif task == "run":
-        r = worker_run(spec["mesh"], spec["backend"])
+        r = worker_run(spec["mesh"], spec["backend"], spec.get("extra"))
+    elif task == "floor":
+        r = worker_floor(spec["mesh"])
     elif task == "skfem":
         r = worker_skfem(spec["mesh"])
     elif task == "ccx":
@@ -508,11 +706,21 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="also time one complex symmetric factorization per backend",
     )
+    ap.add_argument(
+        "--whole-run", action="store_true",
+        help="only the whole `jerkfem run` (with and without pictures) against CalculiX "
+        "*FREQUENCY + *STEADY STATE DYNAMICS, interleaved, with the stage breakdown and "
+        "each stage's physical floor",
+    )  # fmt: skip
+    ap.add_argument("-n", "--repeats", type=int, default=3,
+                    help="rounds of the --whole-run comparison (medians)")  # fmt: skip
     ap.add_argument("--json", type=Path, default=REPO / "benchmarks" / "results" / "peers.json")
     args = ap.parse_args(argv)
     if args.worker:
         run_worker(json.loads(args.worker))
         return 0
+    if args.whole_run:
+        return whole_run(args.meshes, args.repeats, args.json, have_ccx=not args.no_ccx)
 
     from fem.solve.linalg import available_backends, choose_backend
 
@@ -568,6 +776,126 @@ def main(argv: list[str] | None = None) -> int:
         report_mesh(mesh, res)
     print(f"\nraw results: {args.json}")
     return 0
+
+
+#: the whole run's targets (issue 17): CalculiX / jerkfem with pictures, without
+TARGETS = {"1mm": (3.0, 4.0), "0.5mm": (6.0, None)}
+NO_PICTURES = ["output.plots=false", "output.render=false"]
+#: label -> (call spec) of the three interleaved jobs of one round
+WHOLE_RUN_JOBS = {
+    "CalculiX *FREQUENCY (6) + *STEADY STATE DYNAMICS (301)": {"task": "ccx", "ssd": True},
+    "jerkfem run, pictures": {"task": "run", "backend": "auto"},
+    "jerkfem run, no pictures": {"task": "run", "backend": "auto", "extra": NO_PICTURES},
+}
+
+
+def _median(values: list[float]) -> float:
+    return float(np.median(values)) if values else float("nan")
+
+
+def whole_run(meshes: list[str], repeats: int, json_path: Path, have_ccx: bool = True) -> int:
+    """The whole ``jerkfem run`` against CalculiX doing the same work, ``repeats`` rounds
+    interleaved (the machine's load hits all three alike; the order rotates each round),
+    then the stage breakdown and each stage's physical floor at that mesh."""
+    if shutil.which("ccx") is None or not have_ccx:
+        raise SystemExit("--whole-run needs CalculiX (ccx): apt-get install calculix-ccx")
+    print(f"# The whole run against CalculiX\n\nMachine: {machine()}; load average "
+          f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}")  # fmt: skip
+    call({"task": "run", "mesh": "2mm", "backend": "auto"})  # numba cache, file cache
+    results: dict[str, Any] = {"machine": machine(), "whole_run": {}}
+    labels = list(WHOLE_RUN_JOBS)
+    for mesh in meshes:
+        runs: dict[str, list[dict]] = {k: [] for k in labels}
+        for i in range(repeats):
+            for k in labels[i % 3 :] + labels[: i % 3]:
+                print(f"[{mesh}] round {i + 1}: {k} ...", file=sys.stderr, flush=True)
+                r = call({**WHOLE_RUN_JOBS[k], "mesh": mesh})
+                if "error" in r:
+                    raise SystemExit(f"{k} at {mesh} failed: {r['error']}")
+                runs[k].append(r)
+        print(f"[{mesh}] floor ...", file=sys.stderr, flush=True)
+        fl = call({"task": "floor", "mesh": mesh})
+        results["whole_run"][mesh] = {"runs": runs, "floor": fl}
+        json_path.parent.mkdir(parents=True, exist_ok=True)
+        json_path.write_text(json.dumps(results, indent=1, default=str))
+        report_whole_run(mesh, runs, fl)
+    print(f"\nraw results: {json_path}")
+    return 0
+
+
+def report_whole_run(mesh: str, runs: dict[str, list[dict]], fl: dict[str, Any]) -> None:
+    ccx_label, pics, nopics = list(WHOLE_RUN_JOBS)
+    loads = [r["load_avg"] for rs in runs.values() for r in rs]
+    n = len(runs[ccx_label])
+    print(f"\n## {mesh}: {fl.get('n_dofs', '?')} DOFs, {fl.get('n_cells', '?')} hex20 cells; "
+          f"{n} interleaved rounds, load average {min(loads):.1f}-{max(loads):.1f} on "
+          f"{os.cpu_count()} cores\n")  # fmt: skip
+    print("| job | wall s, median (range) | CPU s | peak RSS MB | CalculiX / jerkfem wall: ratio "
+          "of medians, median of per-round ratios | CPU ratio | target (wall) | met |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|")
+    ccx_cpu = _median([r["cpu_s"] for r in runs[ccx_label]])
+    ccx_wall = [r["wall_s"] for r in runs[ccx_label]]
+    target = TARGETS.get(mesh, (None, None))
+    for k, rs in runs.items():
+        wall = [r["wall_s"] for r in rs]
+        cell, goal, met, cpu_ratio = "-", "-", "-", "-"
+        if k != ccx_label:
+            cpu_ratio = f"{ccx_cpu / _median([r['cpu_s'] for r in rs]):.2f}x"
+            per_round = [c / w for c, w in zip(ccx_wall, wall, strict=True)]
+            ratio_med = _median(ccx_wall) / _median(wall)
+            cell = f"{ratio_med:.2f}x, {_median(per_round):.2f}x"
+            t = target[0] if k == pics else target[1]
+            if t is not None:
+                goal, met = f">= {t:g}x", "yes" if min(ratio_med, _median(per_round)) >= t else "no"
+        print(
+            f"| {k} | {_median(wall):.2f} ({min(wall):.2f}-{max(wall):.2f}) | "
+            f"{_median([r['cpu_s'] for r in rs]):.2f} | "
+            f"{_median([r['peak_rss_mb'] for r in rs]):.0f} | {cell} | {cpu_ratio} | {goal} "
+            f"| {met} |"
+        )
+    # the stage breakdown of both jerkfem runs (timings.json), medians
+    print(
+        "\nStages of the jerkfem runs (median wall s, from timings.json; `other` = wall "
+        "minus the stages: interpreter start-up, imports, directory swap, exit):\n"
+    )
+    print("| stage | pictures | no pictures |")
+    print("|---|---|---|")
+    names = list(dict.fromkeys(st for k in (pics, nopics) for r in runs[k] for st in r["stages_s"]))
+    for st in [*names, "other"]:
+        row = []
+        for k in (pics, nopics):
+            vals = [(r["wall_s"] - sum(r["stages_s"].values())) if st == "other"
+                    else r["stages_s"].get(st, 0.0) for r in runs[k]]  # fmt: skip
+            row.append(f"{_median(vals):.2f}")
+        print(f"| {st} | {row[0]} | {row[1]} |")
+    rend = [r["renderer_s"] for r in runs[pics] if r.get("renderer_s")]
+    if rend:
+        print("| (renderer child, overlapping: start-up / rendering / CPU) | "
+              + " / ".join(f"{_median([x.get(k, np.nan) for x in rend]):.2f}"
+                           for k in ("startup_s", "render_s", "cpu_s")) + " | - |")  # fmt: skip
+    # each stage against its physical floor (no-picture run: the stages the floor concerns)
+    stages = {st: _median([r["stages_s"].get(st, 0.0) for r in runs[nopics]]) for st in names}
+    out_bytes = _median([r["out_bytes"] for r in runs[nopics]])
+    print(
+        f"\nPhysical floor of each stage on this machine: memory bandwidth "
+        f"{fl['bandwidth_Bps'] / 1e9:.1f} GB/s (numpy copy of 256 MB), "
+        f"{fl['flops'] / 1e9:.1f} GFlop/s (2000 x 2000 matmul); floor = max(bytes / "
+        "bandwidth, flops / flop rate); measured = the no-picture runs' median:\n"
+    )
+    print("| stage | measured s | floor s | measured / floor | what the floor counts |")
+    print("|---|---|---|---|---|")
+    for label, measured, floor_s, what in floor_rows(fl, stages, out_bytes):
+        x = f"{measured / floor_s:.0f}x" if floor_s > 0 else "-"
+        print(f"| {label} | {measured:.3f} | {floor_s:.3f} | {x} | {what} |")
+    print("\nOptimisations of this session, each with and without (one process, best of 3):\n")
+    print("| optimisation | with | without | saved |")
+    print("|---|---|---|---|")
+    a, b = fl["reduce_selection_s"], fl["reduce_product_s"]
+    print(
+        f"| T^T K T, T^T M T as principal submatrices (index selection, fem/constraints.py) "
+        f"| {a:.3f} | {b:.3f} | {b - a:+.3f} s |"
+    )
+    sys.stdout.flush()
 
 
 def report_mesh(mesh: str, res: dict[str, Any]) -> None:
