@@ -566,7 +566,8 @@ class _AnalysisDone(Exception):
 
 
 def floor_rows(fl: dict[str, Any], stages: dict[str, float], out_bytes: float) -> list[tuple]:
-    """(stage, measured s, floor s, what the floor counts) for the run's stages.
+    """(stage, measured in the runs s, measured in the floor worker s (the same stage alone,
+    just before the machine's rates were measured), floor s, what the floor counts).
 
     The floor of a stage is the larger of its bytes over the memory bandwidth and its
     flops over the dense flop rate, both measured on this machine by ``machine_rates``."""
@@ -582,30 +583,32 @@ def floor_rows(fl: dict[str, Any], stages: dict[str, float], out_bytes: float) -
     solve_bytes = 2 * factor_bytes  # forward and backward sweep read L once each
     rows = [
         ("assembly K, M (kernel + pattern)", stages.get("assemble model", float("nan")),
-         max(asm_bytes / bw, elem_flops / fr),
+         fl["assemble_s"], max(asm_bytes / bw, elem_flops / fr),
          f"{elem_flops / 1e9:.2f} GFlop element kernels, {asm_bytes / 1e6:.0f} MB of CSR "
-         "written (includes the mesh, the reduction and numba's kernel loading)"),
-        ("  of which the reduction T^T K T", fl["reduce_selection_s"], red_bytes / bw,
+         "written (the run's stage also builds the mesh, reduces, loads numba's kernels)"),
+        ("reduction T^T K T, T^T M T (part of the stage above)", float("nan"),
+         fl["reduce_selection_s"], red_bytes / bw,
          f"{red_bytes / 1e6:.0f} MB read + written (triple product: "
          f"{fl['reduce_product_s']:.3f} s)"),
         ("factor K - sigma M", stages.get("factor K - sigma M", float("nan")),
-         fl["factor_flops"] / fr,
+         fl["factor_s"], fl["factor_flops"] / fr,
          f"{fl['factor_flops'] / 1e9:.2f} GFlop, nnz(L) {fl['factor_nnz'] / 1e6:.1f} M; "
          f"PARDISO analysis {fl['analysis_s']:.2f} s + numeric {fl['numeric_s']:.2f} s"),
         ("modal solve (eigsh)", stages.get("modal solve", float("nan")),
-         fl["eigsh_solves"] * solve_bytes / bw,
+         fl["eigsh_s"], fl["eigsh_solves"] * solve_bytes / bw,
          f"{fl['eigsh_solves']} solves x {solve_bytes / 1e6:.0f} MB of factor read "
          f"(one solve measured {fl['one_solve_s'] * 1e3:.0f} ms)"),
         ("static solve (CG on the shifted factor)", stages.get("static solve", float("nan")),
-         fl["static_solves"] * (solve_bytes + 12 * fl["nnz_K"]) / bw,
+         fl["static_s"], fl["static_solves"] * (solve_bytes + 12 * fl["nnz_K"]) / bw,
          f"{fl['static_solves']} solves + K products"),
         ("harmonic sweep, closed forms",
-         stages.get("harmonic sweep", 0.0) + stages.get("closed forms", 0.0), 0.0,
+         stages.get("harmonic sweep", 0.0) + stages.get("closed forms", 0.0), float("nan"), 0.0,
          "modal superposition: kB of data; closed forms: a few scalar formulas"),
         ("tables, VTU, report (files)",
          sum(stages.get(k, 0.0) for k in ("write modes", "write harmonic tables",
                                           "write report.md", "write report.html")),
-         out_bytes / bw, f"{out_bytes / 1e6:.1f} MB written (page cache: memory speed)"),
+         float("nan"), out_bytes / bw,
+         f"{out_bytes / 1e6:.1f} MB written (page cache: memory speed)"),
     ]  # fmt: skip
     return rows
 
@@ -882,11 +885,14 @@ def report_whole_run(mesh: str, runs: dict[str, list[dict]], fl: dict[str, Any])
         f"{fl['flops'] / 1e9:.1f} GFlop/s (2000 x 2000 matmul); floor = max(bytes / "
         "bandwidth, flops / flop rate); measured = the no-picture runs' median:\n"
     )
-    print("| stage | measured s | floor s | measured / floor | what the floor counts |")
-    print("|---|---|---|---|---|")
-    for label, measured, floor_s, what in floor_rows(fl, stages, out_bytes):
-        x = f"{measured / floor_s:.0f}x" if floor_s > 0 else "-"
-        print(f"| {label} | {measured:.3f} | {floor_s:.3f} | {x} | {what} |")
+    print("| stage | in the runs s | alone s | floor s | runs / floor | alone / floor | what the "
+          "floor counts |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|")
+    for label, measured, alone, floor_s, what in floor_rows(fl, stages, out_bytes):
+        x = [f"{t / floor_s:.0f}x" if floor_s > 0 and np.isfinite(t) else "-"
+             for t in (measured, alone)]  # fmt: skip
+        m, a = (f"{t:.3f}" if np.isfinite(t) else "-" for t in (measured, alone))
+        print(f"| {label} | {m} | {a} | {floor_s:.3f} | {x[0]} | {x[1]} | {what} |")
     print("\nOptimisations of this session, each with and without (one process, best of 3):\n")
     print("| optimisation | with | without | saved |")
     print("|---|---|---|---|")
