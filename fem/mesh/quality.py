@@ -63,12 +63,24 @@ def _rule(cell_type: str, order: int) -> tuple[np.ndarray, np.ndarray]:
     return gauss_legendre_hex(order)
 
 
-def _jacobian_dets(mesh: Mesh, xi: np.ndarray) -> np.ndarray:
-    """det J of every cell at reference points ``xi`` -> (n_cells, n_points)."""
+def _jacobian_dets(mesh: Mesh, xi: np.ndarray, chunk: int = 8192) -> np.ndarray:
+    """det J of every cell at reference points ``xi`` -> (n_cells, n_points): as
+    :func:`degenerate_cells`, one matrix product per chunk of cells and the 3x3
+    determinant written out (an einsum and numpy's batched det took 0.1-0.25 s for the
+    1800 cells of the 1 mm L-35 on a busy machine; this takes a tenth)."""
     _, dn = _SHAPES[mesh.cell_type].shape_functions(xi)  # (q, 3, n)
-    xe = mesh.points[mesh.cells]  # (e, n, 3)
-    J = np.einsum("qin,enj->eqij", dn, xe)
-    return np.linalg.det(J)
+    n_points, n_nodes = dn.shape[0], mesh.cells.shape[1]
+    dn = np.ascontiguousarray(dn, dtype=float).reshape(n_points * 3, n_nodes)
+    out = np.empty((mesh.n_cells, n_points))
+    for start in range(0, mesh.n_cells, chunk):
+        xe = mesh.points[mesh.cells[start : start + chunk]]  # (e, n, 3)
+        jac = (dn @ xe.transpose(1, 0, 2).reshape(n_nodes, -1)).reshape(n_points, 3, -1, 3)
+        (a, b, c), (d, e, f), (g, h, i) = (
+            [jac[:, row, :, col] for col in range(3)] for row in range(3)
+        )
+        det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)  # (q, e)
+        out[start : start + xe.shape[0]] = det.T
+    return out
 
 
 def cell_volumes(mesh: Mesh, order: int = 3) -> np.ndarray:
