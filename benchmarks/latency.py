@@ -216,8 +216,30 @@ t0 = time.perf_counter()
 build_model(case)
 print(time.perf_counter() - t0)
 """
+_JACOBIANS = """
+import sys, time
+import numpy as np
+from fem.builders.solid import SolidBuilder
+from fem.case import load_case
+from fem.mesh import quality
+OFF
+mesh = SolidBuilder().build_mesh(load_case(sys.argv[2], sys.argv[3:]))
+t0 = time.perf_counter()
+quality.cell_volumes(mesh)
+quality.min_jacobian_ratio(mesh)
+print(time.perf_counter() - t0)
+"""
+_EINSUM_DETS = (
+    "def _dets(mesh, xi):\n"
+    "    _, dn = quality._SHAPES[mesh.cell_type].shape_functions(xi)\n"
+    "    return np.linalg.det(np.einsum('qin,enj->eqij', dn, mesh.points[mesh.cells]))\n"
+    "quality._jacobian_dets = _dets"
+)
 #: name -> (snippet, code that keeps the optimisation on, code that switches it off)
 OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
+    "det J of all cells by one matrix product per chunk (fem/mesh/quality.py)": (
+        _JACOBIANS, "", _EINSUM_DETS,
+    ),
     "T^T K T as principal submatrices, no triple product (fem/constraints.py)": (
         _MODEL, "", "constraints.Reduction.kept_mesh_dofs = lambda self: None",
     ),
