@@ -816,14 +816,20 @@ def whole_run(meshes: list[str], repeats: int, json_path: Path, have_ccx: bool =
                 if "error" in r:
                     raise SystemExit(f"{k} at {mesh} failed: {r['error']}")
                 runs[k].append(r)
+                results["whole_run"][mesh] = {"runs": runs}  # saved as it goes
+                _save(json_path, results)
         print(f"[{mesh}] floor ...", file=sys.stderr, flush=True)
         fl = call({"task": "floor", "mesh": mesh})
         results["whole_run"][mesh] = {"runs": runs, "floor": fl}
-        json_path.parent.mkdir(parents=True, exist_ok=True)
-        json_path.write_text(json.dumps(results, indent=1, default=str))
+        _save(json_path, results)
         report_whole_run(mesh, runs, fl)
     print(f"\nraw results: {json_path}")
     return 0
+
+
+def _save(path: Path, results: dict[str, Any]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(results, indent=1, default=str))
 
 
 def report_whole_run(mesh: str, runs: dict[str, list[dict]], fl: dict[str, Any]) -> None:
