@@ -203,8 +203,8 @@ class Reduction:
 def principal_submatrix(A: sp.spmatrix, kept: np.ndarray) -> sp.csr_matrix:
     """``A[kept][:, kept]`` without stored zeros: the same matrix, entry for entry and in
     the same (sorted) order, as ``P^T A P`` for the selection P with ``P[kept[j], j] = 1``,
-    by copying the kept rows' kept entries once instead of a sparse triple product
-    (measured on the L-35 at 1 mm: 0.03 s against 0.17 s for K and M)."""
+    by scipy's row and column selection (copying passes over nnz(A)) instead of two
+    sparse products (measured on the L-35 at 1 mm: 0.03 s against 0.17 s for K and M)."""
     sub = sp.csr_matrix(A)[kept][:, kept]
     sub.eliminate_zeros()  # as the product does: it stores no exact zeros
     sub.sort_indices()
