@@ -68,6 +68,10 @@ UNITS = (
     (re.compile(r".*_phase_deg$"), "deg"),
     (re.compile(r"u_per_G_.*"), "m per G of base acceleration (complex amplitude parts)"),
     (re.compile(r"(displacement|u)$"), "m"),
+    (
+        re.compile(r"von_mises_pa_per_G_.*"),
+        "Pa per G of base acceleration (largest over the phase cycle)",
+    ),
     (re.compile(r"(stress|von_mises|.*_pa)$"), "Pa"),
 )
 
