@@ -261,7 +261,11 @@ STATS = FactorStats()
 
 
 def factorize(
-    A: sp.spmatrix, backend: str = "auto", symmetric: bool = True, definite: bool = False
+    A: sp.spmatrix,
+    backend: str = "auto",
+    symmetric: bool = True,
+    definite: bool = False,
+    reuse: Factorization | None = None,
 ) -> Factorization:
     """Factor a square sparse matrix (real or complex).
 
@@ -269,6 +273,12 @@ def factorize(
     real symmetric positive definite (Cholesky allowed). ``backend``: ``auto`` or one of
     :data:`BACKENDS`; a backend that cannot handle the matrix kind is an error, never a
     silent wrong answer.
+
+    ``reuse``: a factorization the caller no longer needs, of a matrix with the same
+    sparsity pattern (a design study's designs of one mesh topology): when its backend
+    can (PARDISO), the ordering and symbolic factorization are kept and only the
+    numerical factorization runs, *in place*: ``reuse`` then holds the new factor and is
+    returned. Otherwise a new factorization is made and ``reuse`` is left alone.
 
     Raises SolverError when the matrix is singular (e.g. an unconstrained model with a
     zero shift) or, with ``definite``, not positive definite.
@@ -279,6 +289,15 @@ def factorize(
         raise SolverError(f"cannot factor a non-square {A.shape[0]} x {A.shape[1]} matrix.")
     kind = matrix_kind(A, symmetric, definite)
     name = choose_backend(kind, backend)
+    refactor = getattr(reuse, "refactor", None)
+    if (
+        refactor is not None
+        and reuse.backend == name
+        and getattr(reuse, "kind", None) == kind
+        and refactor(A)
+    ):
+        STATS.counts[f"{name} numeric only"] = STATS.counts.get(f"{name} numeric only", 0) + 1
+        return reuse
     out = _FACTORIZERS[name](A, kind)
     STATS.counts[name] = STATS.counts.get(name, 0) + 1
     return out

@@ -92,12 +92,18 @@ def solve_modal(
     backend: str = "auto",
     tol: float = 1e-12,
     factorization: Factorization | None = None,
+    start: np.ndarray | None = None,
+    ncv: int | None = None,
 ) -> ModalResult:
     """The ``n_modes`` modes nearest ``shift`` (default: just below zero, i.e. the lowest).
 
     ``influence`` (n_reduced, 3) holds ``T^T M_full r_d``; ``total_mass`` the model mass.
     A shift that lands on an eigenvalue is moved by 1% of its size and retried. A
     ``factorization`` of K - shift M from :func:`factor_shifted` may be passed in.
+    ``start`` (the Lanczos start vector; default a fixed random one) and ``ncv`` (the
+    Lanczos basis size; default max(2 n_modes + 1, 20)) let a caller that wants one or
+    two modes pay for those only: the static deflection under the base acceleration is
+    almost the first mode, so ``start=static, ncv=3`` converges f1 in about 4 solves.
     """
     n = K.shape[0]
     if n_modes > n:
@@ -116,8 +122,8 @@ def solve_modal(
             with single_threaded_blas():
                 vals, vecs = spla.eigsh(
                     K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
-                    ncv=min(n - 1, max(2 * n_modes + 1, 20)),  # 21 solves for 6 modes
-                    v0=np.random.default_rng(0).standard_normal(n),  # reproducible runs
+                    ncv=min(n - 1, ncv or max(2 * n_modes + 1, 20)),  # 21 solves, 6 modes
+                    v0=np.random.default_rng(0).standard_normal(n) if start is None else start,
                 )  # fmt: skip
         except spla.ArpackNoConvergence as exc:
             raise SolverError(

@@ -71,8 +71,21 @@ def mkl_runtime() -> Any | None:
         fn.restype = None
         lib.MKL_Set_Num_Threads_Local.argtypes = [ctypes.c_int]
         lib.MKL_Set_Num_Threads_Local.restype = ctypes.c_int
+        lib.MKL_Get_Max_Threads.argtypes = []
+        lib.MKL_Get_Max_Threads.restype = ctypes.c_int
         return lib
     return None
+
+
+def single_threaded_process() -> bool:
+    """MKL runs one thread in this process for good (``MKL_NUM_THREADS=1`` in the
+    environment, as :func:`fem.study.local_cluster` sets for its workers)."""
+    lib = mkl_runtime()
+    return (
+        lib is not None
+        and os.environ.get("MKL_NUM_THREADS", "").strip() == "1"
+        and int(lib.MKL_Get_Max_Threads()) == 1
+    )
 
 
 def _i64(v: int) -> ctypes.c_int64:
@@ -129,6 +142,7 @@ class PardisoFactorization:
         # complex symmetric numeric factorization 36-45 -> 23 s. Same residuals.
         ip[36] = -80
         self._perm = np.zeros(1, dtype=np.int64)
+        self._reusable = single_threaded_process()  # see refactor
         self._finalizer = weakref.finalize(
             self, _pardiso_release, self._fn, self._pt, self.mtype, self.iparm
         )
@@ -150,15 +164,55 @@ class PardisoFactorization:
             raise
         self.perturbed_pivots = int(ip[13])
         if self.perturbed_pivots:
-            # tiny pivots were replaced by +-1e-8 |A|: fine for an ill-conditioned but
-            # regular matrix (iterative refinement recovers), garbage for a singular one;
-            # a test solve tells the two apart
-            rhs = np.random.default_rng(0).standard_normal(n).astype(self.dtype)
-            x = self.solve(rhs)
-            res = np.linalg.norm(A_full @ x - rhs) / np.linalg.norm(rhs)
-            if not np.isfinite(res) or res > 1e-6:
-                self._finalizer()
-                raise _singular(f"PARDISO replaced {self.perturbed_pivots} zero pivots")
+            self._check_regular(A_full)
+
+    def refactor(self, A: sp.spmatrix) -> bool:
+        """Factor ``A`` in place of the current matrix when it has the same sparsity
+        pattern (and kind): the ordering and symbolic factorization (phase 11) are kept,
+        only the numerical factorization (phase 22) runs. Returns False, changing
+        nothing, when the pattern differs. The previous factor is gone afterwards.
+
+        Only in a single-threaded process (:func:`single_threaded_process`, as the
+        study's workers are): a numerical factorization on a handle that has seen
+        another MKL thread count since its analysis (threadpoolctl limits, the one-thread
+        solves below) crashes MKL 2025 or keeps the old factor (measured); there this
+        returns False and the caller factors anew."""
+        if (
+            A.shape != (self.n, self.n)
+            or not self._reusable
+            or not single_threaded_process()
+            or self._finalizer is None
+            or not self._finalizer.alive
+        ):
+            return False
+        symmetric = self.mtype in (2, -2, 6)
+        A_full = sp.csr_matrix(A, dtype=self.dtype)
+        if symmetric:
+            ptr, idx, val = _upper_csr(A_full.indptr, A_full.indices, A_full.data, self.n)
+        else:
+            B = A_full.copy()
+            B.sort_indices()
+            ptr, idx, val = B.indptr.astype(np.int64), B.indices.astype(np.int64), B.data
+        if not (np.array_equal(ptr, self._indptr) and np.array_equal(idx, self._indices)):
+            return False
+        self._data = np.ascontiguousarray(val)
+        dummy = np.zeros(1, self.dtype)
+        self._call(22, dummy, dummy, 1)
+        self.perturbed_pivots = int(self.iparm[13])
+        if self.perturbed_pivots:
+            self._check_regular(A_full)
+        return True
+
+    def _check_regular(self, A_full: sp.csr_matrix) -> None:
+        """Tiny pivots were replaced by +-1e-8 |A|: fine for an ill-conditioned but
+        regular matrix (iterative refinement recovers), garbage for a singular one; a
+        test solve tells the two apart."""
+        rhs = np.random.default_rng(0).standard_normal(self.n).astype(self.dtype)
+        x = self.solve(rhs)
+        res = np.linalg.norm(A_full @ x - rhs) / np.linalg.norm(rhs)
+        if not np.isfinite(res) or res > 1e-6:
+            self._finalizer()
+            raise _singular(f"PARDISO replaced {self.perturbed_pivots} zero pivots")
 
     def _call(self, phase: int, b: np.ndarray, x: np.ndarray, nrhs: int) -> None:
         err = ctypes.c_int64(0)
@@ -191,7 +245,10 @@ class PardisoFactorization:
         # a triangular solve with a few right-hand sides is memory bound: one thread is
         # as fast on an idle machine and much faster on a busy one (measured)
         lib = mkl_runtime()
-        previous = lib.MKL_Set_Num_Threads_Local(1) if nrhs < 4 else None
+        previous = None
+        if nrhs < 4 and lib.MKL_Get_Max_Threads() > 1:
+            previous = lib.MKL_Set_Num_Threads_Local(1)
+            self._reusable = False  # a changed thread count: see refactor
         try:
             self._call(33, bb, x, nrhs)
         finally:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -13,8 +14,7 @@ import numpy as np
 
 from fem import analytic, closed_forms
 from fem.case import Case
-from fem.constants import RAD_TO_DEG
-from fem.errors import JerkfemError
+from fem.errors import CaseError, JerkfemError
 from fem.references import paper_l35, reference_of
 from fem.sensor import G_ACCEL, band_statistics
 from fem.solve.threads import single_threaded_blas
@@ -79,25 +79,31 @@ def formula_columns(case: Case) -> dict[str, Any]:
             for k, v in out.items()}  # fmt: skip
 
 
-def fe_columns(case: Case, method: str) -> dict[str, Any]:
-    """Run the pipeline for ``case`` with ``mesh.element = method``; f1, S_j, max jerk."""
-    from fem.pipeline import analyse
+#: the summary keys behind a finite-element method's study columns
+FE_KEYS = {
+    "f1_hz": "modal.frequencies_hz[0]",
+    "S_j_band_mean_deg_s_per_G_s": "sensitivity.S_j_band_mean_deg_s_per_G_s",
+    "S_j_band_mean_mV_per_G_s": "sensitivity.S_j_band_mean_mV_per_G_s",
+    "max_jerk_G_s": "calibration.max_jerk_G_s",
+    "n_dofs": "model.n_dofs",
+}
 
+
+def fe_columns(case: Case, method: str) -> dict[str, Any]:
+    """f1, band S_j, max jerk and the criterion of ``case`` with ``mesh.element =
+    method``, by :func:`evaluate_keys` (one mode, one factorization, no sweep)."""
     c = dataclasses.replace(case, mesh=dataclasses.replace(case.mesh, element=method))
     t0 = time.perf_counter()
-    analysis = analyse(c)
-    f1 = float(analysis.modal.frequencies_hz[0])
-    out: dict[str, Any] = {f"f1_hz_{method}": f1}
-    h = analysis.harmonic
-    if h is not None:
-        gyro_mV = case.sensor.gyro_sensitivity / RAD_TO_DEG * 1e3
-        out[f"S_j_band_mean_deg_s_per_G_s_{method}"] = float(h.band.mean)
-        out[f"S_j_band_mean_mV_per_G_s_{method}"] = float(h.band.mean * gyro_mV)
-        out[f"max_jerk_G_s_{method}"] = float(h.calibration.max_jerk_G_s)
+    wanted = FE_KEYS if case.harmonic is not None else ("f1_hz", "n_dofs")
+    keys = [FE_KEYS[col] for col in wanted]
+    values = evaluate_keys(c, keys)
+    out: dict[str, Any] = {
+        f"{col}_{method}": values[k] for col, k in FE_KEYS.items() if k in values
+    }
+    f1 = out[f"f1_hz_{method}"]
     ratio, ok = _criterion(f1, case.sensor.band_hz[1])
     out[f"f1_over_band_top_{method}"] = ratio
     out[f"meets_criterion_{method}"] = ok
-    out[f"n_dofs_{method}"] = int(analysis.model.n_dofs)
     out[f"time_s_{method}"] = time.perf_counter() - t0
     return out
 
@@ -157,3 +163,100 @@ def run_design(
             errors.append(f"{m}: {_message(exc)}")
     row["error"] = "; ".join(errors)
     return row
+
+
+# --------------------------------------------------------------------------- summary keys
+
+#: summary sections (dotted prefixes) :func:`fem.study.lean.lean_analysis` answers exactly
+#: as the whole run would (S_j and the calibration within 1e-6: one mode plus the static
+#: residual); any other key runs the whole pipeline
+LEAN_KEYS = (
+    "case", "model", "modal", "static_1g.tip_deflection_mm", "static_1g.gyro_rotation_rad",
+    "static_1g.gyro_rotation_deg", "sensitivity", "calibration", "references", "paper",
+)  # fmt: skip
+_STEP = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
+
+
+def _steps(key: str) -> list[str | int]:
+    """``modal.frequencies_hz[0]`` -> ['modal', 'frequencies_hz', 0]."""
+    out: list[str | int] = []
+    for part in key.split("."):
+        m = _STEP.fullmatch(part)
+        if m is None:
+            raise CaseError(
+                key, "is not a summary key; write it as in summary.json, such as "
+                "'modal.frequencies_hz[0]' or 'sensitivity.S_j_band_mean_deg_s_per_G_s'."
+            )  # fmt: skip
+        out.append(m.group(1))
+        out += [int(i) for i in re.findall(r"\d+", m.group(2))]
+    return out
+
+
+def _lookup(data: Any, steps: Sequence[str | int]) -> Any:
+    """The value at ``steps`` in a summary mapping, or KeyError."""
+    for s in steps:
+        if isinstance(s, int):
+            if not isinstance(data, (list, tuple, np.ndarray)) or s >= len(data):
+                raise KeyError(s)
+            data = data[s]
+        elif isinstance(data, dict) and s in data:
+            data = data[s]
+        else:
+            raise KeyError(s)
+    if isinstance(data, np.ndarray):
+        return data.tolist()
+    return data.item() if isinstance(data, np.generic) else data
+
+
+def _is_lean(key: str) -> bool:
+    return any(key == p or key.startswith((p + ".", p + "[")) for p in LEAN_KEYS)
+
+
+def modes_needed(case: Case, keys: Sequence[str]) -> int:
+    """The modes ``keys`` need: one (f1, S_j), mode k's index + 1 for a ``modal.*[k]``
+    key, every mode of the case for a whole ``modal.*`` list."""
+    need = 1
+    for key in keys:
+        steps = _steps(key)
+        if steps[0] == "modal" and len(steps) >= 2 and steps[1] not in (
+            "shift_rad2_s2", "max_relative_residual"
+        ):  # fmt: skip
+            need = max(need, steps[2] + 1 if len(steps) > 2 else case.modal.modes)
+    return need
+
+
+def evaluate_keys(case: Case, keys: Sequence[str]) -> dict[str, Any]:
+    """The values of summary.json ``keys`` (dotted, as in summary.json:
+    ``modal.frequencies_hz[0]``, ``sensitivity.S_j_band_mean_deg_s_per_G_s``,
+    ``calibration.max_jerk_G_s``, ``static_1g.tip_deflection_mm``, ...) for ``case``, at
+    the least cost: keys of :data:`LEAN_KEYS` come from
+    :func:`fem.study.lean.lean_analysis` (the modes they need, one factorization, one
+    static solve, the band by one mode plus the static residual; the symbolic
+    factorization reused across calls with the same mesh topology), any other key from
+    the whole pipeline (:func:`fem.pipeline.analyse`). Values are plain Python (float,
+    int, str, list). Raises CaseError(key, ...) for a key the case's summary does not
+    have, and the pipeline's errors (CaseError, ModelError, SolverError) for a bad case.
+    """
+    from fem.io.outputs import summary
+    from fem.study.lean import lean_analysis
+
+    keys = list(keys)
+    steps = {k: _steps(k) for k in keys}
+    if all(_is_lean(k) for k in keys):
+        with single_threaded_blas():
+            analysis = lean_analysis(case, modes_needed(case, keys))
+    else:
+        from fem.pipeline import analyse
+
+        analysis = analyse(case)
+    data = summary(analysis, "")
+    out: dict[str, Any] = {}
+    for k in keys:
+        try:
+            out[k] = _lookup(data, steps[k])
+        except KeyError:
+            raise CaseError(
+                k, "is not in this case's summary.json (see the README's list of summary "
+                "keys; harmonic and calibration keys need a harmonic section)."
+            ) from None  # fmt: skip
+    return out

@@ -1,0 +1,124 @@
+"""The least analysis that answers a design's f1 and S_j: the model, one Cholesky
+factorization of K, one static solve, the few modes asked for, and the harmonic band by
+modal superposition with the static residual.
+
+What :func:`fem.pipeline.analyse` does and this does not:
+
+* six modes: f1 needs one; the band S_j needs one plus the static residual (the band
+  lies far below f2, so the higher modes respond quasi-statically, which the static
+  residual captures; tests/test_study.py holds it to the six-mode run within 1e-6);
+* a shift below zero (free-free safety): a study's designs are supported, so K itself is
+  factored (Cholesky; a singular K is the "not fully constrained" error), and the
+  static solve is a single solve with the same factor instead of a preconditioned CG;
+* a random Lanczos start and 20 Lanczos vectors: the static deflection under the base
+  acceleration is almost the first mode, so starting there with 3 vectors converges f1
+  to 1e-12 in about four solves;
+* a new ordering and symbolic factorization per design: designs with the same mesh
+  topology (the same sparsity pattern of K) reuse the previous design's (PARDISO phase
+  11 kept, phase 22 only; :func:`fem.solve.linalg.factorize` ``reuse=``);
+* mesh warnings, probes (``mode_k`` probes need those modes), the Bode grid.
+
+The factorization kept for the next design lives in this process (:data:`WARM`), so a
+Dask worker or the serial loop that runs many designs pays for the symbolic phase once
+per topology.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fem import closed_forms
+from fem.builders import build_model
+from fem.case import Case
+from fem.errors import ModelError, SolverError
+from fem.model import AXES
+from fem.pipeline import Analysis, StaticResult, harmonic_sweep
+from fem.resources import check_mesh_size
+from fem.sensor import G_ACCEL
+from fem.solve.linalg import Factorization, factorize
+from fem.solve.modal import solve_modal
+
+KEEP_FACTORS = 2
+"""Factorizations kept per process for reuse (one per recent matrix size)."""
+
+
+@dataclass
+class Warm:
+    """What a process keeps between designs: recent factorizations by matrix size, and
+    whether the optimisations are on (benchmarks switch them off one by one)."""
+
+    factors: OrderedDict[int, Factorization] = field(default_factory=OrderedDict)
+    reuse_symbolic: bool = True
+    static_start: bool = True
+
+    def take(self, n: int) -> Factorization | None:
+        return self.factors.pop(n, None) if self.reuse_symbolic else None
+
+    def keep(self, n: int, lu: Factorization) -> None:
+        if not self.reuse_symbolic:
+            return
+        self.factors[n] = lu
+        while len(self.factors) > KEEP_FACTORS:
+            self.factors.popitem(last=False)
+
+
+WARM = Warm()
+
+
+def lanczos_vectors(n_modes: int) -> int:
+    """Lanczos basis size for ``n_modes`` modes started from the static deflection
+    (measured on the L-35 hex20 model: 3 vectors, 4 solves for f1; 8 for two modes)."""
+    return 3 if n_modes == 1 else max(2 * n_modes + 2, 8)
+
+
+def lean_analysis(case: Case, n_modes: int = 1, warm: Warm = WARM) -> Analysis:
+    """An :class:`~fem.pipeline.Analysis` with ``n_modes`` modes, the 1 G static load and
+    (when the case has a harmonic section) the band, calibration and max jerk by modal
+    superposition with the static residual; no probes, no transient."""
+    check_mesh_size(case)
+    model = build_model(case)
+    n = model.n_dofs
+    if n_modes > n:
+        raise ModelError(f"{n_modes} modes are too many for a model with {n} free DOFs.")
+    try:
+        lu = factorize(model.K, symmetric=True, definite=True, reuse=warm.take(n))
+    except SolverError:
+        raise ModelError(
+            "the model is not fully constrained (its stiffness matrix is singular); fix "
+            "more of the structure (the 'fixed' set) or tie loose parts to it."
+        ) from None
+    direction = case.harmonic.direction if case.harmonic else "z"
+    load_unit = -model.influence[:, AXES[direction]]  # per unit base acceleration
+    static_unit = lu.solve(load_unit)
+    if not np.all(np.isfinite(static_unit)):
+        raise SolverError("the static solve produced NaN or Inf; the model is ill-posed.")
+    start = static_unit if warm.static_start else None
+    ncv = lanczos_vectors(n_modes) if warm.static_start else None
+    modal = solve_modal(
+        model.K, model.M, n_modes, model.influence, model.total_mass, 0.0, "auto", 1e-12, lu,
+        start=start, ncv=ncv,
+    )  # fmt: skip
+    warm.keep(n, lu)
+    tip, gyro = f"tip_u{direction}", f"gyro_r{case.sensor.axis}"
+    tip_static = float(model.read(tip, static_unit)) if tip in model.readouts else np.nan
+    static = StaticResult(
+        G_ACCEL,
+        static_unit * G_ACCEL,
+        abs(tip_static) * G_ACCEL,
+        abs(float(model.read(gyro, static_unit))) * G_ACCEL,
+    )
+    harmonic = None
+    if case.harmonic is not None:
+        spec = dataclasses.replace(case.harmonic, method="modal", probes=())
+        harmonic = harmonic_sweep(
+            dataclasses.replace(case, harmonic=spec), model, modal, load_unit, static_unit,
+            False,
+        )  # fmt: skip
+    return Analysis(
+        case=case, model=model, modal=modal, static=static, harmonic=harmonic,
+        closed_forms=closed_forms.evaluate(case),
+    )  # fmt: skip
