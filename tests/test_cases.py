@@ -55,6 +55,17 @@ STUDY_SKIP = ("time_s",)
 #: converges to about 1e-10, and the BLAS thread count during the Lanczos iterations
 #: (one thread since threadpoolctl also limits MKL) moves them by up to 1e-9
 STUDY_RTOL = 1e-8
+#: the FE methods' S_j and max-jerk columns come from one mode plus the static residual
+#: since issue 17 (the study asks only for what its columns need; six modes before): within
+#: 1e-5 of the six-mode numbers (measured 2e-7 .. 2e-6), as tests/test_study.py holds the
+#: lean evaluation to the whole run. Their f1 comes from a Cholesky of K (no shift) and
+#: a Lanczos run started at the static deflection: on the thin designs of this coarse
+#: mesh (0.5 mm strip, 2.5 mm elements) ARPACK's relative residual is 5e-8 either way, so
+#: f1 moves by up to 1.1e-8 (design 13; the Rayleigh quotients of the old and new modes
+#: agree to 1e-9)
+STUDY_RTOL_ONE_MODE = {"S_j_band_mean_": 1e-5, "max_jerk_G_s_beam": 1e-5,
+                       "max_jerk_G_s_hex": 1e-5, "f1_hz_hex": 5e-8,
+                       "f1_over_band_top_hex": 5e-8}  # fmt: skip
 
 
 def _leaves(obj, prefix=""):
@@ -144,7 +155,9 @@ def test_study_matches_baseline(name, tmp_path):
             assert col in row_new, f"{name}: column {col} lost"
             a, b = value, row_new[col]
             try:
-                same = _same(float(a), float(b), STUDY_RTOL)
+                rtol = next((t for p, t in STUDY_RTOL_ONE_MODE.items() if col.startswith(p)
+                             and not col.endswith("_eq23")), STUDY_RTOL)  # fmt: skip
+                same = _same(float(a), float(b), rtol)
             except ValueError:
                 same = a == b
             assert same, f"{name} design {row_old['design']}: {col} {a} -> {b}"

@@ -239,3 +239,101 @@ def test_cli_study_bad_file_is_one_sentence(tmp_path, capsys):
     assert main(["study", str(path), "--serial"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: vary: ") and "\n" not in err
+
+
+# --------------------------------------------------------------------------- cheap keys
+
+LEAN = ["modal.frequencies_hz[0]", "static_1g.tip_deflection_mm", "static_1g.gyro_rotation_deg",
+        "sensitivity.S_j_band_mean_deg_s_per_G_s", "sensitivity.S_j_band_max_deg_s_per_G_s",
+        "calibration.slope_mV_per_G_s", "calibration.max_jerk_G_s", "model.n_dofs"]  # fmt: skip
+#: one mode plus the static residual against six modes: the band lies far below f2, so the
+#: higher modes respond quasi-statically (error ~ (f_band / f2)^2 of their share)
+LEAN_RTOL = {"modal": 1e-8, "static_1g": 1e-8, "model": 0.0, "sensitivity": 1e-5,
+             "calibration": 1e-5}  # fmt: skip
+
+
+def _coarse(element: str, **more: str):
+    overrides = [f"mesh.element={element}", "mesh.size=2.5 mm", "mesh.thickness_layers=1"]
+    return load_case(L35, overrides + [f"{k}={v}" for k, v in more.items()])
+
+
+@pytest.mark.parametrize("element", ["beam", "hex20"])
+def test_evaluate_keys_matches_the_whole_run(element):
+    from fem.io.outputs import summary
+    from fem.pipeline import analyse
+    from fem.study.evaluation import _lookup, _steps, evaluate_keys
+
+    case = _coarse(element)
+    lean = evaluate_keys(case, LEAN)
+    whole = summary(analyse(case), "")
+    for key in LEAN:
+        assert lean[key] == pytest.approx(_lookup(whole, _steps(key)),
+                                          rel=LEAN_RTOL[key.split(".")[0]]), key  # fmt: skip
+    # and S_j against the full (not modal) harmonic method, the reference of the physics
+    full = summary(analyse(_coarse(element, **{"harmonic.method": "full"})), "")
+    sj = "sensitivity.S_j_band_mean_deg_s_per_G_s"
+    assert lean[sj] == pytest.approx(_lookup(full, _steps(sj)), rel=2e-3)
+
+
+def test_evaluate_keys_asks_for_the_modes_its_keys_need():
+    from fem.study.evaluation import evaluate_keys, modes_needed
+
+    case = _coarse("hex20")
+    assert modes_needed(case, ["sensitivity.S_j_band_mean_deg_s_per_G_s"]) == 1
+    assert modes_needed(case, ["modal.frequencies_hz[2]"]) == 3
+    assert modes_needed(case, ["modal.frequencies_hz"]) == case.modal.modes
+    out = evaluate_keys(case, ["modal.frequencies_hz[2]", "modal.frequencies_hz"])
+    assert len(out["modal.frequencies_hz"]) == case.modal.modes
+    assert out["modal.frequencies_hz"][2] == out["modal.frequencies_hz[2]"] > 0
+
+
+def test_evaluate_keys_other_keys_run_the_whole_pipeline_and_bad_keys_name_themselves():
+    from fem.study.evaluation import evaluate_keys
+
+    case = _coarse("beam")
+    probe = evaluate_keys(case, ["harmonic.probes[0].frequency_hz"])
+    assert probe["harmonic.probes[0].frequency_hz"] == pytest.approx(
+        float(case.harmonic.probes[0]) if not isinstance(case.harmonic.probes[0], str)
+        else probe["harmonic.probes[0].frequency_hz"]
+    )  # fmt: skip
+    with pytest.raises(CaseError) as err:
+        evaluate_keys(case, ["modal.no_such_key"])
+    assert err.value.key == "modal.no_such_key"
+    with pytest.raises(CaseError) as err:
+        evaluate_keys(case, ["modal..x"])
+    assert err.value.key == "modal..x"
+
+
+_REFACTOR = """
+import numpy as np, scipy.sparse as sp
+from fem.solve.linalg import factorize
+n = 3000
+A = sp.random(n, n, density=0.005, random_state=0)
+A = (A + A.T + 40 * sp.eye(n)).tocsr()
+b = np.ones(n)
+lu = factorize(A, definite=True)
+lu.solve(b)
+for s in (2.0, 3.0):
+    fresh = factorize(s * A, definite=True).solve(b)
+    again = factorize(s * A, definite=True, reuse=lu)
+    assert again is lu, "the symbolic phase was not reused"
+    assert np.abs(again.solve(b) - fresh).max() <= 1e-13 * np.abs(fresh).max()
+other = factorize((A + sp.eye(n, k=n - 1) + sp.eye(n, k=1 - n)).tocsr(), definite=True, reuse=lu)
+assert other is not lu  # another pattern: a new factorization
+print("ok")
+"""
+
+
+def test_pardiso_refactor_reuses_the_symbolic_phase_in_a_single_threaded_process():
+    import os
+    import subprocess
+    import sys
+
+    from fem.solve.linalg import available_backends
+
+    if "pardiso" not in available_backends():
+        pytest.skip("MKL PARDISO is not installed")
+    env = {**os.environ, "MKL_NUM_THREADS": "1", "PYTHONPATH": str(CASES.parent)}
+    run = subprocess.run([sys.executable, "-c", _REFACTOR], env=env, capture_output=True,
+                         text=True, timeout=120)  # fmt: skip
+    assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]
