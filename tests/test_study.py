@@ -230,7 +230,9 @@ def test_cli_study_end_to_end_on_a_running_scheduler(tmp_path, cluster, capsys):
         "f1.png",
         "study.csv",
         "study.md",
+        "tradeoff.png",
     ]
+    assert not (tmp_path / "out.partial.jsonl").exists()  # removed once the study is in
 
 
 def test_cli_study_bad_file_is_one_sentence(tmp_path, capsys):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
@@ -32,13 +33,14 @@ def register(sub) -> None:
         "--workers", type=int, default=None, metavar="N",
         help="worker processes of the local cluster (default: one per core)",
     )  # fmt: skip
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--no-progress", action="store_true",
+        help="no progress (default: a bar on a terminal, otherwise a line every 10 s)",
+    )  # fmt: skip
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    import sys
-
     from fem.errors import CaseError
     from fem.io.staging import staged_directory, writing
     from fem.study import load_study, run_dask, run_serial, write_study
@@ -58,15 +60,24 @@ def run(args) -> int:
         f"study {study.name}: {len(study.designs)} designs x [{', '.join(study.methods)}] "
         f"{where} -> {out}/"
     )
-    progress = not args.no_progress and sys.stderr.isatty()
+    progress = not args.no_progress
     with staged_directory(out, "study") as stage:  # the destination is checked first
-        if args.serial:
-            rows = run_serial(study, progress=progress)
-        else:
-            rows = run_dask(study, args.scheduler, args.workers, progress=progress)
+        partial = Path(out).parent / f"{Path(out).name}.partial.jsonl"
+        echo(f"  rows are appended to {partial} as designs finish (removed at the end)")
+        with writing(partial, "--out"), open(partial, "w", encoding="utf-8") as sink:
+
+            def on_row(row: dict) -> None:
+                sink.write(json.dumps(row, default=str) + "\n")
+                sink.flush()
+
+            if args.serial:
+                rows = run_serial(study, progress=progress, on_row=on_row)
+            else:
+                rows = run_dask(study, args.scheduler, args.workers, progress, on_row=on_row)
         elapsed = time.perf_counter() - t0
         with writing(out):
             write_study(stage, study, rows, elapsed)
+    partial.unlink(missing_ok=True)
     print((Path(out) / "study.md").read_text(encoding="utf-8"))
     failed = [r for r in rows if r.get("error")]
     for r in failed:

@@ -1,4 +1,4 @@
-"""The study's outputs: study.csv, study.md and f1.png."""
+"""The study's outputs: study.csv, study.md, f1.png and tradeoff.png."""
 
 from __future__ import annotations
 
@@ -166,6 +166,73 @@ def _numeric(value: Any) -> tuple[float, str] | None:
     return None
 
 
+#: axis labels in words for the keys studies usually vary (others: the key's last part)
+WORDS = {
+    "geometry.cantilever.length": "strip length",
+    "geometry.cantilever.width": "strip width",
+    "geometry.cantilever.thickness": "strip thickness",
+    "point_mass.mass": "gyroscope mass",
+    "point_mass.position[0]": "gyroscope position along the strip",
+    "material.youngs_modulus": "Young's modulus of the strip",
+    "material.density": "density of the strip",
+    "harmonic.damping.ratio": "damping ratio",
+    "design": "design number",
+}
+
+
+def words_of(key: str) -> str:
+    """A study key as a reader says it: ``geometry.cantilever.length`` -> strip length."""
+    if key in WORDS:
+        return WORDS[key]
+    parts = key.split(".")
+    return " ".join(p.replace("_", " ") for p in parts[-2:])
+
+
+def plot_tradeoff(path: Path, study: Study, rows: Sequence[dict]) -> None:
+    """S_j (band mean) against f1, one point per design, for the primary method (3D,
+    else beam, else the closed forms), the paper's 3-5x band-top window shaded as the
+    feasible region: a stiffer strip (higher f1) is less sensitive."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    prim = _primary(study)
+    suffix, label = (prim, prim) if prim else ("eq23", "Eq. 23")
+    f1_col = f"f1_hz_{prim}" if prim else "f1_hz_euler_bernoulli"
+    sj_col = f"S_j_band_mean_deg_s_per_G_s_{suffix}"
+    pts = [(r[f1_col], r[sj_col], r.get("design")) for r in rows
+           if isinstance(r.get(f1_col), float) and isinstance(r.get(sj_col), float)]  # fmt: skip
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    band_top = next((r["band_top_hz"] for r in rows if "band_top_hz" in r), None)
+    if band_top:
+        lo, hi = CRITERION[0] * band_top, CRITERION[1] * band_top
+        ax.axvspan(lo, hi, color="g", alpha=0.15,
+                   label=f"feasible: f1 = {CRITERION[0]:g}-{CRITERION[1]:g} x band top "
+                   f"({lo:.0f}-{hi:.0f} Hz)")  # fmt: skip
+    if pts:
+        f1, sj, _ = (np.array(v) for v in zip(*pts, strict=True))
+        ok = (f1 >= CRITERION[0] * band_top) & (f1 <= CRITERION[1] * band_top) if band_top else (
+            np.ones(f1.size, bool))  # fmt: skip
+        ax.scatter(f1[ok], sj[ok], s=14, color="C2", label="meets the criterion")
+        ax.scatter(f1[~ok], sj[~ok], s=14, color="C7", alpha=0.7, label="outside it")
+        if ok.any():
+            best = int(np.flatnonzero(ok)[np.argmax(sj[ok])])
+            ax.annotate(f"most sensitive feasible design: #{pts[best][2]}",
+                        (f1[best], sj[best]), textcoords="offset points", xytext=(8, 8),
+                        fontsize=8, arrowprops={"arrowstyle": "-", "lw": 0.6})  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(f"first natural frequency f1 (Hz), {label}")
+    ax.set_ylabel("jerk sensitivity S_j, band mean ((deg/s)/(G/s))")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title(f"{study.name}: sensitivity against first natural frequency", pad=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)  # into a staging directory
+    plt.close(fig)
+
+
 def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
     """f1 against each varied scalar key (one panel each), every method, criterion band."""
     import matplotlib
@@ -205,12 +272,12 @@ def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
             ax.axhspan(CRITERION[0] * band_top, CRITERION[1] * band_top, color="g", alpha=0.12,
                        label=f"{CRITERION[0]:g}–{CRITERION[1]:g} x band top")  # fmt: skip
         unit = vals[0][1]
-        ax.set_xlabel(f"{k}" + (f" ({unit})" if unit else ""))
+        ax.set_xlabel(words_of(k) + (f" ({unit})" if unit else ""))
         ax.set_ylabel("first natural frequency f1 (Hz)")
         ax.set_yscale("log")
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    fig.suptitle(f"{study.name}: f1 by method")
+    fig.suptitle(f"{study.name}: first natural frequency by method")
     fig.tight_layout()
     fig.savefig(path, dpi=120)  # into a staging directory
     plt.close(fig)
@@ -219,10 +286,12 @@ def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
 def write_study(
     directory: Path, study: Study, rows: Sequence[dict], elapsed_s: float | None = None
 ) -> None:
-    """study.csv, study.md and f1.png into ``directory`` (a staging directory)."""
+    """study.csv, study.md, f1.png and tradeoff.png into ``directory`` (a staging
+    directory)."""
     from fem.io.staging import write_text
 
     d = Path(directory)
     write_study_csv(d / "study.csv", study, rows)
     write_text(d / "study.md", study_markdown(study, rows, elapsed_s))
     plot_f1(d / "f1.png", study, rows)
+    plot_tradeoff(d / "tradeoff.png", study, rows)

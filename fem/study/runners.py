@@ -6,7 +6,9 @@ import json
 import logging
 import os
 import sys
+import time
 import uuid
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -45,23 +47,67 @@ def _row(study: Study, task: Task, result: dict[str, Any] | None, error: str = "
     return row
 
 
-def _progress(total: int, enabled: bool, desc: str):
-    from tqdm import tqdm
+class Progress:
+    """Designs done so far, on stderr: a tqdm bar on a terminal, otherwise one line at
+    most every ``every_s`` seconds (and at the end) with the count, the failures and
+    the time left (a log file or a CI job sees the study move)."""
 
-    return tqdm(total=total, disable=not enabled, file=sys.stderr, desc=desc, unit="design")
+    def __init__(self, total: int, enabled: bool, desc: str, every_s: float = 10.0):
+        self.total, self.enabled, self.desc, self.every_s = total, enabled, desc, every_s
+        self.done = self.failed = 0
+        self.t0 = self.last = time.perf_counter()
+        self.bar = None
+        if enabled and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, file=sys.stderr, desc=desc, unit="design")
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+    def update(self, n: int = 1, failed: int = 0) -> None:
+        self.done += n
+        self.failed += failed
+        if self.bar is not None:
+            self.bar.update(n)
+            return
+        now = time.perf_counter()
+        if self.enabled and n and (now - self.last >= self.every_s or self.done == self.total):
+            self.last = now
+            print(self.line(), file=sys.stderr, flush=True)
+
+    def line(self) -> str:
+        elapsed = time.perf_counter() - self.t0
+        rate = self.done / elapsed if elapsed > 0 else 0.0
+        text = f"  {self.desc}: {self.done}/{self.total} designs"
+        text += f", {self.failed} failed" if self.failed else ""
+        text += f", {elapsed:.0f} s, {60 * rate:.0f} per minute"
+        if 0 < self.done < self.total:
+            text += f", about {(self.total - self.done) / rate:.0f} s left"
+        return text
 
 
-def run_serial(study: Study, progress: bool = False) -> list[dict]:
-    """All designs one after the other in this process."""
+RowSink = Callable[[dict], None]
+
+
+def run_serial(study: Study, progress: bool = False, on_row: RowSink | None = None) -> list[dict]:
+    """All designs one after the other in this process; ``on_row`` gets each row as it
+    is done (partial results)."""
     rows = []
     tasks = tasks_of(study)
-    with _progress(len(tasks), progress, study.name) as bar:
+    with Progress(len(tasks), progress, study.name) as bar:
         for t in tasks:
             res = None
             if t.overrides is not None:
                 res = run_design(study.base_raw, t.overrides, study.methods)
             rows.append(_row(study, t, res))
-            bar.update()
+            if on_row is not None:
+                on_row(rows[-1])
+            bar.update(failed=int(bool(rows[-1].get("error"))))
     return rows
 
 
@@ -77,15 +123,24 @@ def local_cluster(n_workers: int | None = None):
     )  # fmt: skip
 
 
+def _warm_up() -> None:
+    """Imports loaded once per worker process, before the first design (the numba
+    kernels load from their cache on a worker's first design, then stay)."""
+    import fem.builders  # noqa: F401 - the builders import the element kernels
+    import fem.study.lean  # noqa: F401
+
+
 def run_dask(
     study: Study,
     scheduler: str | None = None,
     n_workers: int | None = None,
     progress: bool = False,
     client=None,
+    on_row: RowSink | None = None,
 ) -> list[dict]:
     """All designs as Dask tasks: on ``client``, on the cluster at ``scheduler``
-    (``tcp://host:port``), or on a new local cluster; rows come back in design order."""
+    (``tcp://host:port``), or on a new local cluster; rows come back in design order,
+    and to ``on_row`` as they finish (partial results)."""
     from dask.distributed import Client, as_completed
 
     own_cluster = None
@@ -104,6 +159,7 @@ def run_dask(
             own_client = Client(own_cluster)
         client = own_client
     try:
+        client.run(_warm_up)
         tasks = tasks_of(study)
         todo = [t for t in tasks if t.overrides is not None]
         token = uuid.uuid4().hex[:8]
@@ -112,21 +168,21 @@ def run_dask(
             [list(study.methods)] * len(todo),
             key=[f"jerkfem-design-{t.design.index}-{token}" for t in todo], pure=False,
         )  # fmt: skip
-        with _progress(len(tasks), progress, study.name) as bar:
-            bar.update(len(tasks) - len(todo))
-            for _ in as_completed(futures):
-                bar.update()
-        by_index = {}
-        for t, fut in zip(todo, futures, strict=True):
-            try:
-                by_index[t.design.index] = (fut.result(), "")
-            except Exception as exc:  # noqa: BLE001 - a worker died or the task was lost
-                by_index[t.design.index] = (None, _message(exc))
-        rows = []
-        for t in tasks:
-            res, err = by_index.get(t.design.index, (None, ""))
-            rows.append(_row(study, t, res, err))
-        return rows
+        task_of = {f.key: t for f, t in zip(futures, todo, strict=True)}
+        by_index = {t.design.index: _row(study, t, None) for t in tasks if t.overrides is None}
+        with Progress(len(tasks), progress, study.name) as bar:
+            bar.update(len(by_index), failed=len(by_index))
+            for fut in as_completed(futures):
+                t = task_of[fut.key]
+                try:
+                    row = _row(study, t, fut.result())
+                except Exception as exc:  # noqa: BLE001 - a worker died or the task was lost
+                    row = _row(study, t, None, _message(exc))
+                by_index[t.design.index] = row
+                if on_row is not None:
+                    on_row(row)
+                bar.update(failed=int(bool(row.get("error"))))
+        return [by_index[t.design.index] for t in tasks]
     finally:
         if own_client is not None:
             own_client.close()
