@@ -41,6 +41,9 @@ RUNS: dict[str, tuple[str, list[str]]] = {
 #: number the baseline has must be unchanged)
 BASELINE_OF = {"l35-transient": "l35"}
 STUDIES = {"table1": "cases/table1.yaml"}
+#: studies too large for the default tests: the first few designs of their grid run (no
+#: baseline: each row must be error-free and its f1 near the exact Euler-Bernoulli one)
+STUDY_SLICES = {"sweep-1000": ("cases/sweep-1000.yaml", 3)}
 #: the study runs on a 2.5 mm hex20 mesh instead of 1 mm (same designs, same columns)
 STUDY_OVERRIDES = {"mesh": {"element": "hex20", "size": "2.5 mm", "thickness_layers": 1}}
 
@@ -121,6 +124,7 @@ def _run_study(name: str, tmp: Path, out: Path) -> None:
 
 def test_every_case_file_is_covered():
     covered = {c for c, _ in RUNS.values()} | set(STUDIES.values())
+    covered |= {c for c, _ in STUDY_SLICES.values()}
     shipped = {f"cases/{p.name}" for p in (ROOT / "cases").glob("*.yaml")}
     assert shipped <= covered, f"cases without an end-to-end run: {sorted(shipped - covered)}"
 
@@ -161,6 +165,32 @@ def test_study_matches_baseline(name, tmp_path):
             except ValueError:
                 same = a == b
             assert same, f"{name} design {row_old['design']}: {col} {a} -> {b}"
+
+
+@pytest.mark.parametrize("name", sorted(STUDY_SLICES))
+def test_study_slice_runs(name, tmp_path):
+    from fem.cli import main
+    from fem.study import load_study
+
+    source, n = STUDY_SLICES[name]
+    full = load_study(ROOT / source)
+    study = yaml.safe_load((ROOT / source).read_text())
+    study["base"] = str((ROOT / source).parent / study["base"])
+    study.pop("vary")
+    study["designs"] = [d.settings for d in full.designs[:n]]
+    study["overrides"].update(STUDY_OVERRIDES)
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(study, sort_keys=False))
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--serial", "--no-progress"]) == 0
+    with open(out / "study.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == n and not any(r["error"] for r in rows)
+    element = next(m for m in full.methods if m != "formulas")
+    for r in rows:
+        assert float(r[f"f1_hz_{element}"]) == pytest.approx(
+            float(r["f1_hz_euler_bernoulli"]), rel=0.08
+        )  # fmt: skip
 
 
 def _write_baseline() -> None:  # pragma: no cover - run by hand, once, before a redesign
