@@ -1,138 +1,278 @@
-"""Benchmark: design-study throughput (design points per minute), serial vs local Dask cluster.
+"""Benchmark: design studies (issue 17 part 2), jerkfem against CalculiX on the same designs.
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/study.py [--workers 2] [--beam-repeat 2] [--hex-designs 4]
+    .venv/bin/python benchmarks/study.py [--workers 2] [--designs 18] [--ccx-designs 6]
         [--mesh-size "1 mm"] [--json FILE]
 
-Two workloads, both Table 1 geometries (cases/table1.yaml: the 5 g mass 5 mm from the tip):
+The designs are cases/table1.yaml's (the paper's 18 strips, the 5 g gyroscope 5 mm from
+the tip), hex20 at the paper's 1 mm mesh. Printed, side by side in one run (the machine
+may be loaded: read the ratios):
 
-* ``beam+formulas``: the 18 designs repeated ``--beam-repeat`` times, each running the
-  beam model (whole pipeline: modal, static, harmonic) and the closed forms;
-* ``beam+hex20+formulas``: the first ``--hex-designs`` designs, adding the hex20 pipeline
-  at ``--mesh-size`` (the paper's 1 mm by default).
-
-Each workload runs serially in this process (``fem.study.run_serial``) and on a local
-cluster of ``--workers`` single-threaded worker processes (``fem.study.run_dask``).
-Both sides are warmed up first (imports and numba's cache loaded, one design per
-worker), so the numbers are steady-state throughput; the cluster start-up time is
-reported separately. The script also compares the two runs' rows: the beam model and
-the formulas are bit-identical; hex20 rows differ in the last digits because ARPACK starts
-from a random vector (``eigsh`` without ``v0`` in fem/solve/modal.py).
+1. ``jerkfem study cases/table1.yaml`` as a user runs it (a fresh process: start-up,
+   the local cluster of ``--workers`` processes, 18 designs x beam + hex20 + formulas,
+   the files): wall time and designs per minute; and the same designs on a warm cluster.
+2. Per design, hex20 f1 + band S_j + max jerk (``fem.study.evaluate_keys``, warm, in
+   this process) against CalculiX on the same mesh (the deck of benchmarks/peers.py):
+   ``*FREQUENCY`` with one mode (what f1 needs), and ``*FREQUENCY`` + a 1 G ``*STATIC``
+   step (what f1 and S_j need), one ``ccx`` run per design.
+3. One row per optimisation, each the time per hex20 design with and without it, the
+   rest unchanged: the columns only (one mode, no sweep) against the whole pipeline;
+   the Lanczos start at the static deflection with 3 vectors against a random start with
+   20; the symbolic factorization reused across designs of one topology (PARDISO phase
+   11 once; needs ``MKL_NUM_THREADS=1``, which this script sets, as the workers have);
+   warm workers (imports and numba kernels once) against a fresh process per design;
+   Dask workers against one process.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
+os.environ.setdefault("MKL_NUM_THREADS", "1")  # as the study's workers (symbolic reuse)
 REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "benchmarks"))
+
+KEYS = [
+    "modal.frequencies_hz[0]",
+    "sensitivity.S_j_band_mean_deg_s_per_G_s",
+    "calibration.max_jerk_G_s",
+]
 
 
-def _study(methods: list[str], n_designs: int, repeat: int, mesh_size: str):
-    from fem.study import load_study, parse_study
+def _cases(n: int, mesh_size: str, element: str = "hex20"):
+    from fem.study import load_study, tasks_of
+    from fem.study.placeholders import case_with
 
-    table1 = load_study(REPO / "cases" / "table1.yaml")
-    designs = [
-        {**d.settings, "label": f"{d.index}.{r}"}
-        for r in range(repeat)
-        for d in table1.designs[:n_designs]
+    study = load_study(REPO / "cases" / "table1.yaml")
+    out = []
+    for t in tasks_of(study)[:n]:
+        extra = [f"mesh.element={element}", f"mesh.size={mesh_size}"]
+        out.append(case_with(study.base_raw, list(t.overrides) + extra))
+    return out
+
+
+def _sweep_cases(n: int, mesh_size: str):
+    """The first ``n`` designs of cases/sweep-1000.yaml (4 masses per strip: one
+    topology per strip)."""
+    from fem.study import load_study, tasks_of
+    from fem.study.placeholders import case_with
+
+    study = load_study(REPO / "cases" / "sweep-1000.yaml")
+    return [
+        case_with(study.base_raw, list(t.overrides) + [f"mesh.size={mesh_size}"])
+        for t in tasks_of(study)[:n]
     ]
-    raw = {
-        "name": "bench",
-        "base": str(table1.base_path),
-        "methods": methods,
-        "designs": designs,
-        "overrides": {**table1.common, "mesh.size": mesh_size},
-    }
-    return parse_study(raw)
 
 
-def _strip_times(rows):
-    return [{k: v for k, v in r.items() if not k.startswith("time_s_")} for r in rows]
+def _per_design(fn, cases) -> float:
+    t0 = time.perf_counter()
+    for c in cases:
+        fn(c)
+    return (time.perf_counter() - t0) / len(cases)
 
 
-def _max_rel_diff(a_rows, b_rows) -> float:
-    """Largest relative difference between numeric result cells (0.0: identical)."""
-    worst = 0.0
-    for a, b in zip(_strip_times(a_rows), _strip_times(b_rows), strict=True):
-        for k, va in a.items():
-            vb = b.get(k)
-            if isinstance(va, float) and isinstance(vb, float) and va != vb:
-                worst = max(worst, abs(va - vb) / max(abs(va), abs(vb)))
-            elif not isinstance(va, float) and va != vb:
-                return float("inf")
-    return worst
+def _lean(case):
+    from fem.study import evaluate_keys
+
+    return evaluate_keys(case, KEYS)
+
+
+def _whole(case):
+    from fem.pipeline import analyse
+    from fem.solve.threads import single_threaded_blas
+
+    with single_threaded_blas():
+        return analyse(case)
+
+
+def _ccx(case, steps: str) -> dict:
+    """One ccx run of the design: ``freq1`` (one mode) or ``freq1+static``."""
+    from peers import parse_ccx_dat, write_ccx_deck
+
+    from fem.builders import build_model
+    from fem.sensor import G_ACCEL
+
+    model = build_model(case)
+    with tempfile.TemporaryDirectory() as tmp:
+        deck = Path(tmp) / "job.inp"
+        write_ccx_deck(deck, case, model, with_ssd=False)
+        text = deck.read_text().replace(
+            "*FREQUENCY,SOLVER=SPOOLES,STORAGE=YES\n6\n", "*FREQUENCY,SOLVER=SPOOLES\n1\n"
+        )
+        if steps == "freq1+static":
+            ref = model.mesh.n_nodes + 1
+            text += (
+                "*STEP\n*STATIC,SOLVER=SPOOLES\n*DLOAD\n"
+                f"EALL,GRAV,{G_ACCEL},0.,0.,-1.\n*CLOAD\n"
+                f"{ref},3,{-case.point_mass.mass * G_ACCEL:.9e}\n"
+                "*NODE PRINT,NSET=NOUT\nU\n*END STEP\n"
+            )
+        deck.write_text(text)
+        env = dict(os.environ, OMP_NUM_THREADS="1", CCX_NPROC_EQUATION_SOLVER="1")
+        t0 = time.perf_counter()
+        p = subprocess.run(["ccx", "-i", "job"], cwd=tmp, capture_output=True, text=True, env=env)
+        wall = time.perf_counter() - t0
+        dat = Path(tmp, "job.dat")
+        if p.returncode != 0 or not dat.exists():
+            return {"error": (p.stdout + p.stderr).strip().splitlines()[-1:]}
+        freqs = parse_ccx_dat(dat.read_text(), 1)["freqs_hz"]
+    return {"wall_s": wall, "f1_hz": freqs[0] if freqs else None}
+
+
+def _cold_design(case_overrides: list[str]) -> float:
+    """Wall time of one design in a fresh Python process (imports, kernels, the design)."""
+    code = (
+        "import sys, time; t0 = time.perf_counter()\n"
+        "from fem.study import load_study, tasks_of\n"
+        "from fem.study.placeholders import case_with\n"
+        "from fem.study import evaluate_keys\n"
+        f"s = load_study({str(REPO / 'cases' / 'table1.yaml')!r})\n"
+        f"c = case_with(s.base_raw, {case_overrides!r})\n"
+        f"evaluate_keys(c, {KEYS!r})\n"
+        "print(time.perf_counter() - t0)\n"
+    )
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def _cli_study(workers: int, mesh_size: str) -> float:
+    """``jerkfem study cases/table1.yaml`` in a fresh process, as a user runs it."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND="Agg")
+        cmd = [sys.executable, "-c", "import sys; from fem.cli import main; sys.exit(main())",
+               "study", str(REPO / "cases" / "table1.yaml"), "--out", f"{tmp}/out",
+               "--workers", str(workers), "--no-progress"]  # fmt: skip
+        if mesh_size != "1 mm":
+            study = REPO / "cases" / "table1.yaml"
+            text = study.read_text().replace(
+                "output: {vtu: false, plots: false}",
+                f"output: {{vtu: false, plots: false}}\n  mesh.size: {mesh_size}",
+            )
+            (Path(tmp) / "l35.yaml").write_text((REPO / "cases" / "l35.yaml").read_text())
+            (Path(tmp) / "table1.yaml").write_text(text)
+            cmd[4] = f"{tmp}/table1.yaml"
+        t0 = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+
+def _row(name: str, without: float, with_: float, note: str = "") -> str:
+    return f"{name:<52} {without:>9.3f} {with_:>9.3f} {without / with_:>7.2f}x  {note}"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--beam-repeat", type=int, default=2)
-    ap.add_argument("--hex-designs", type=int, default=4)
+    ap.add_argument("--designs", type=int, default=18, help="Table 1 designs in part 1-2")
+    ap.add_argument("--ccx-designs", type=int, default=6, help="designs ccx runs (first N)")
     ap.add_argument("--mesh-size", default="1 mm")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
-
     from dask.distributed import Client
 
-    from fem.study import local_cluster, run_dask, run_serial
+    from fem.study import load_study, local_cluster, parse_study, run_dask
+    from fem.study.lean import WARM
 
-    workloads = {
-        "beam+formulas": _study(["beam", "formulas"], 18, args.beam_repeat, args.mesh_size),
-        "beam+hex20+formulas": _study(
-            ["beam", "hex20", "formulas"], args.hex_designs, 1, args.mesh_size
-        ),
-    }
-    print(
-        f"# jerkfem study throughput: {os.cpu_count()} cores, {args.workers} workers, "
-        f"mesh.size {args.mesh_size}",
-        flush=True,
-    )
-    run_serial(_study(["beam", "hex20", "formulas"], 1, 1, "2 mm"))  # warm-up: imports, JIT
-    t0 = time.perf_counter()
+    results: dict = {"cores": os.cpu_count(), "load_avg_start": os.getloadavg()[0]}
+    print(f"# jerkfem design studies: {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}, "
+          f"{args.workers} workers, hex20 mesh.size {args.mesh_size}", flush=True)  # fmt: skip
+
+    # 1. the command as a user runs it, and the same designs on a warm cluster
+    cli = _cli_study(args.workers, args.mesh_size)
+    n_t1 = len(load_study(REPO / "cases" / "table1.yaml").designs)
+    print(f"jerkfem study cases/table1.yaml (fresh process, {n_t1} designs x beam+hex20+"
+          f"formulas): {cli:.1f} s, {60 * n_t1 / cli:.0f} designs per minute",
+          flush=True)  # fmt: skip
+    table1 = load_study(REPO / "cases" / "table1.yaml")
+    raw = {"name": "bench", "base": str(table1.base_path), "methods": list(table1.methods),
+           "designs": [d.settings for d in table1.designs[: args.designs]],
+           "overrides": {**table1.common, "mesh.size": args.mesh_size}}  # fmt: skip
+    study = parse_study(raw)
     cluster = local_cluster(args.workers)
     client = Client(cluster)
-    startup = time.perf_counter() - t0
-    run_dask(_study(["beam", "hex20", "formulas"], args.workers, 1, "2 mm"), client=client)
-    print(f"local cluster start-up: {startup:.1f} s", flush=True)
-    results = {"cores": os.cpu_count(), "workers": args.workers, "startup_s": startup}
-    header = (
-        f"{'workload':<22} {'designs':>7} {'serial s':>9} {'per min':>8} "
-        f"{'cluster s':>9} {'per min':>8} {'speed-up':>8}"
-    )
-    print(header)
     try:
-        for name, study in workloads.items():
-            n = len(study.designs)
-            t0 = time.perf_counter()
-            serial = run_serial(study)
-            ts = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            dask = run_dask(study, client=client)
-            td = time.perf_counter() - t0
-            diff = _max_rel_diff(serial, dask)
-            errors = sum(bool(r.get("error")) for r in serial)
-            print(
-                f"{name:<22} {n:>7} {ts:>9.1f} {60 * n / ts:>8.1f} {td:>9.1f} "
-                f"{60 * n / td:>8.1f} {ts / td:>8.2f}"
-                + ("  identical rows" if diff == 0 else f"  rows differ by {diff:.1e} (relative)")
-                + (f"  {errors} errors" if errors else ""),
-                flush=True,
-            )
-            results[name] = {
-                "designs": n, "serial_s": ts, "cluster_s": td, "max_rel_diff": diff,
-                "serial_per_min": 60 * n / ts, "cluster_per_min": 60 * n / td,
-            }  # fmt: skip
+        run_dask(study, client=client)  # warm: imports, kernels, a first design each
+        t0 = time.perf_counter()
+        run_dask(study, client=client)
+        warm = time.perf_counter() - t0
     finally:
         client.close()
         cluster.close()
+    n = len(study.designs)
+    print(f"the same {n} designs on a warm cluster: {warm:.1f} s, {60 * n / warm:.0f} designs "
+          "per minute", flush=True)  # fmt: skip
+    results["cli_s"], results["warm_cluster_s"], results["designs"] = cli, warm, n
+
+    # 2. per design against CalculiX
+    cases = _cases(args.designs, args.mesh_size)
+    _lean(cases[0])  # warm
+    lean_s = _per_design(_lean, cases)
+    print(f"\nper hex20 design (f1, band S_j, max jerk), warm, one process: {lean_s:.3f} s")
+    if shutil.which("ccx"):
+        sub = cases[: args.ccx_designs]
+        mine = _per_design(_lean, sub)
+        for steps in ("freq1", "freq1+static"):
+            runs = [_ccx(c, steps) for c in sub]
+            ok = [r for r in runs if "wall_s" in r]
+            ccx_s = sum(r["wall_s"] for r in ok) / max(len(ok), 1)
+            f1_ours = [_lean(c)["modal.frequencies_hz[0]"] for c in sub[: len(ok)]]
+            worst = max(abs(r["f1_hz"] / f - 1) for r, f in zip(ok, f1_ours, strict=False))
+            print(f"CalculiX *{steps.upper()} per design ({len(ok)} designs, 1 thread): "
+                  f"{ccx_s:.3f} s against jerkfem {mine:.3f} s: {ccx_s / mine:.1f}x; f1 "
+                  f"agrees to {worst:.1e}", flush=True)  # fmt: skip
+            results[f"ccx_{steps}_s"] = ccx_s
+        results["jerkfem_ccx_subset_s"] = mine
+    else:
+        print("ccx not found (apt install calculix-ccx): no CalculiX rows")
+
+    # 3. one row per optimisation: seconds per hex20 design without / with it
+    print(f"\n{'optimisation (s per hex20 design)':<52} {'without':>9} {'with':>9} {'gain':>8}")
+    k = min(args.designs, 6)
+    whole = _per_design(_whole, cases[:k])
+    lean = _per_design(_lean, cases[:k])
+    print(_row("columns only: 1 mode, no sweep (vs whole pipeline)", whole, lean), flush=True)
+    WARM.static_start = False
+    random_start = _per_design(_lean, cases[:k])
+    WARM.static_start = True
+    print(_row("Lanczos from the static deflection, 3 vectors", random_start, lean), flush=True)
+    same = _sweep_cases(8, args.mesh_size)  # two strips x four masses
+    _lean(same[0])
+    WARM.reuse_symbolic = False
+    WARM.factors.clear()
+    fresh = _per_design(_lean, same)
+    WARM.reuse_symbolic = True
+    reused = _per_design(_lean, same)
+    print(_row("symbolic factorization reused (same topology)", fresh, reused,
+               "(sweep-1000 designs 1-8: 2 strips x 4 masses)"), flush=True)  # fmt: skip
+    from fem.study import tasks_of
+
+    overrides = list(tasks_of(table1)[0].overrides) + ["mesh.element=hex20",
+                                                      f"mesh.size={args.mesh_size}"]  # fmt: skip
+    cold = sum(_cold_design(overrides) for _ in range(2)) / 2
+    print(_row("warm worker (imports, kernels once) vs a process each", cold, lean), flush=True)
+    serial_s = lean * n + _per_design(
+        lambda c: _lean(dataclasses.replace(c, mesh=dataclasses.replace(c.mesh, element="beam"))),
+        cases[:k],
+    ) * n  # fmt: skip
+    print(_row(f"{args.workers} Dask workers vs one process ({n} designs, s per design)",
+               serial_s / n, warm / n), flush=True)  # fmt: skip
+    results.update(whole_s=whole, lean_s=lean, random_start_s=random_start, no_reuse_s=fresh,
+                   reuse_s=reused, cold_s=cold, load_avg_end=os.getloadavg()[0])  # fmt: skip
+    print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
     return 0

@@ -70,10 +70,15 @@ def run(args) -> int:
                 sink.write(json.dumps(row, default=str) + "\n")
                 sink.flush()
 
-            if args.serial:
-                rows = run_serial(study, progress=progress, on_row=on_row)
-            else:
-                rows = run_dask(study, args.scheduler, args.workers, progress, on_row=on_row)
+            try:
+                if args.serial:
+                    rows = run_serial(study, progress=progress, on_row=on_row)
+                else:
+                    rows = run_dask(study, args.scheduler, args.workers, progress, on_row=on_row)
+            except BaseException:  # Ctrl-C, SIGTERM, a lost scheduler: keep what is done
+                sink.flush()
+                echo(f"  the designs finished so far are in {partial} (one JSON row a line)")
+                raise
         elapsed = time.perf_counter() - t0
         with writing(out):
             write_study(stage, study, rows, elapsed)
