@@ -339,3 +339,35 @@ def test_pardiso_refactor_reuses_the_symbolic_phase_in_a_single_threaded_process
     run = subprocess.run([sys.executable, "-c", _REFACTOR], env=env, capture_output=True,
                          text=True, timeout=120)  # fmt: skip
     assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]
+
+
+def test_progress_without_a_terminal_prints_lines(capsys):
+    from fem.study import Progress
+
+    with Progress(3, True, "demo", every_s=0.0) as bar:
+        bar.update()
+        bar.update(failed=1)
+        bar.update()
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 3
+    assert lines[0].startswith("  demo: 1/3 designs, ") and "s left" in lines[0]
+    assert lines[-1].startswith("  demo: 3/3 designs, 1 failed, ") and "left" not in lines[-1]
+    with Progress(3, False, "quiet", every_s=0.0) as bar:
+        bar.update(3)
+    assert capsys.readouterr().err == ""
+
+
+def test_tradeoff_plot_words_and_feasible_window(tmp_path):
+    from fem.study import plot_tradeoff
+    from fem.study.outputs import words_of
+
+    assert words_of("geometry.cantilever.length") == "strip length"
+    assert words_of("point_mass.mass") == "gyroscope mass"
+    assert words_of("material.poisson_ratio") == "material poisson ratio"
+    study = load_study(tiny_study(tmp_path))
+    points = [(100.0, 0.05), (150.0, 0.02), (400.0, 0.004)]
+    sj = "S_j_band_mean_deg_s_per_G_s_beam"
+    rows = [{"design": i, "band_top_hz": 40.0, "f1_hz_beam": f, sj: s}
+            for i, (f, s) in enumerate(points, 1)]  # fmt: skip
+    plot_tradeoff(tmp_path / "t.png", study, rows)
+    assert (tmp_path / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
