@@ -149,10 +149,11 @@ def _cold_design(case_overrides: list[str]) -> float:
     return time.perf_counter() - t0
 
 
-def _cli_study(workers: int, mesh_size: str) -> float:
-    """``jerkfem study cases/table1.yaml`` in a fresh process, as a user runs it."""
+def _cli_study(workers: int, mesh_size: str, source: Path = REPO) -> float:
+    """``jerkfem study cases/table1.yaml`` in a fresh process, as a user runs it, with
+    the jerkfem of ``source`` (a source tree: this one, or ``--before``'s)."""
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND="Agg")
+        env = dict(os.environ, PYTHONPATH=str(source), MPLBACKEND="Agg")
         cmd = [sys.executable, "-c", "import sys; from fem.cli import main; sys.exit(main())",
                "study", str(REPO / "cases" / "table1.yaml"), "--out", f"{tmp}/out",
                "--workers", str(workers), "--no-progress"]  # fmt: skip
@@ -181,6 +182,11 @@ def main(argv=None) -> int:
     ap.add_argument("--ccx-designs", type=int, default=6, help="designs ccx runs (first N)")
     ap.add_argument("--mesh-size", default="1 mm")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument(
+        "--before", type=Path, default=None, metavar="DIR",
+        help="a source tree of jerkfem before this work (git archive 4d884e0 | tar -x -C "
+        "DIR): its `jerkfem study cases/table1.yaml` runs side by side",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     from dask.distributed import Client
 
@@ -216,6 +222,14 @@ def main(argv=None) -> int:
     print(f"the same {n} designs on a warm cluster: {warm:.1f} s, {60 * n / warm:.0f} designs "
           "per minute", flush=True)  # fmt: skip
     results["cli_s"], results["warm_cluster_s"], results["designs"] = cli, warm, n
+    if args.before is not None:
+        _cli_study(args.workers, "2.5 mm", args.before)  # its numba kernels compile once
+        before = _cli_study(args.workers, args.mesh_size, args.before)
+        cli_again = _cli_study(args.workers, args.mesh_size)
+        print(f"before this work (--before {args.before}): {before:.1f} s, "
+              f"{60 * n_t1 / before:.0f} designs per minute; this tree again {cli_again:.1f} "
+              f"s: {before / cli_again:.2f}x", flush=True)  # fmt: skip
+        results["before_cli_s"], results["cli_again_s"] = before, cli_again
 
     # 2. per design against CalculiX
     cases = _cases(args.designs, args.mesh_size)

@@ -15,8 +15,10 @@ def register(sub) -> None:
         help="run a design study: beam, 3D and closed-form f1 and S_j for many designs",
         description="Expand a study file (a grid or a list of case variants of one base "
         "case), run every design by the beam model, the 3D model and the closed forms, and "
-        "write study.csv, study.md and f1.png. Designs run as Dask tasks on a local "
-        "cluster (one worker process per core) or on the cluster given by --scheduler.",
+        "write study.csv, study.md, f1.png and tradeoff.png (S_j vs f1). Each design is "
+        "evaluated for its columns only (one mode, one factorization, one static solve). "
+        "Designs run as Dask tasks on a local cluster (one worker process per core) or on "
+        "the cluster given by --scheduler; finished rows go to OUT.partial.jsonl meanwhile.",
     )
     p.add_argument("study", type=Path, help="study file (YAML)")
     p.add_argument(
