@@ -28,7 +28,6 @@ may be loaded: read the ratios):
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import shutil
@@ -253,39 +252,74 @@ def main(argv=None) -> int:
     else:
         print("ccx not found (apt install calculix-ccx): no CalculiX rows")
 
-    # 3. one row per optimisation: seconds per hex20 design without / with it
+    # 3. one row per optimisation: seconds per hex20 design without / with it, measured
+    # alternately (without, with, without, with; the smaller of each) so that a load
+    # change on the machine hits both sides
+    from fem.solve.linalg import STATS
+    from fem.study import run_serial, tasks_of
+
     print(f"\n{'optimisation (s per hex20 design)':<52} {'without':>9} {'with':>9} {'gain':>8}")
     k = min(args.designs, 6)
-    whole = _per_design(_whole, cases[:k])
-    lean = _per_design(_lean, cases[:k])
-    print(_row("columns only: 1 mode, no sweep (vs whole pipeline)", whole, lean), flush=True)
-    WARM.static_start = False
-    random_start = _per_design(_lean, cases[:k])
-    WARM.static_start = True
-    print(_row("Lanczos from the static deflection, 3 vectors", random_start, lean), flush=True)
-    same = _sweep_cases(8, args.mesh_size)  # two strips x four masses
-    _lean(same[0])
-    WARM.reuse_symbolic = False
-    WARM.factors.clear()
-    fresh = _per_design(_lean, same)
-    WARM.reuse_symbolic = True
-    reused = _per_design(_lean, same)
-    print(_row("symbolic factorization reused (same topology)", fresh, reused,
-               "(sweep-1000 designs 1-8: 2 strips x 4 masses)"), flush=True)  # fmt: skip
-    from fem.study import tasks_of
 
+    def ab(without, with_, rounds: int = 2) -> tuple[float, float]:
+        a, b = [], []
+        for _ in range(rounds):
+            a.append(without())
+            b.append(with_())
+        return min(a), min(b)
+
+    def lean_on(cs, **switches):
+        def run() -> float:
+            saved = {name: getattr(WARM, name) for name in switches}
+            for name, value in switches.items():
+                setattr(WARM, name, value)
+            WARM.factors.clear()
+            try:
+                return _per_design(_lean, cs)
+            finally:
+                for name, value in saved.items():
+                    setattr(WARM, name, value)
+
+        return run
+
+    whole, lean = ab(lambda: _per_design(_whole, cases[:k]), lean_on(cases[:k]))
+    print(_row("columns only: 1 mode, no sweep (vs whole pipeline)", whole, lean), flush=True)
+    random_start, lean2 = ab(lean_on(cases[:k], static_start=False), lean_on(cases[:k]))
+    print(_row("Lanczos from the static deflection, 3 vectors", random_start, lean2), flush=True)
+    same = _sweep_cases(8, args.mesh_size)  # two strips x four masses
+    before_reuse = STATS.counts.get("pardiso numeric only", 0)
+    fresh, reused = ab(lean_on(same, reuse_symbolic=False), lean_on(same))
+    hits = STATS.counts.get("pardiso numeric only", 0) - before_reuse
+    print(_row("symbolic factorization reused (same topology)", fresh, reused,
+               f"(sweep-1000 designs 1-8, 2 strips x 4 masses: {hits} numeric-only "
+               "factorizations)"), flush=True)  # fmt: skip
     overrides = list(tasks_of(table1)[0].overrides) + ["mesh.element=hex20",
                                                       f"mesh.size={args.mesh_size}"]  # fmt: skip
-    cold = sum(_cold_design(overrides) for _ in range(2)) / 2
-    print(_row("warm worker (imports, kernels once) vs a process each", cold, lean), flush=True)
-    serial_s = lean * n + _per_design(
-        lambda c: _lean(dataclasses.replace(c, mesh=dataclasses.replace(c.mesh, element="beam"))),
-        cases[:k],
-    ) * n  # fmt: skip
-    print(_row(f"{args.workers} Dask workers vs one process ({n} designs, s per design)",
-               serial_s / n, warm / n), flush=True)  # fmt: skip
+    cold, warm1 = ab(lambda: _cold_design(overrides), lean_on(cases[:1]))
+    print(_row("warm worker (imports, kernels once) vs a process each", cold, warm1), flush=True)
+    cluster = local_cluster(args.workers)
+    client = Client(cluster)
+    try:
+        run_dask(study, client=client)
+
+        def timed(fn):
+            def run() -> float:
+                t0 = time.perf_counter()
+                fn()
+                return (time.perf_counter() - t0) / n
+
+            return run
+
+        serial_s, dask_s = ab(timed(lambda: run_serial(study)),
+                              timed(lambda: run_dask(study, client=client)))  # fmt: skip
+    finally:
+        client.close()
+        cluster.close()
+    print(_row(f"{args.workers} Dask workers vs one process ({n} designs, beam+hex20+formulas)",
+               serial_s, dask_s), flush=True)  # fmt: skip
     results.update(whole_s=whole, lean_s=lean, random_start_s=random_start, no_reuse_s=fresh,
-                   reuse_s=reused, cold_s=cold, load_avg_end=os.getloadavg()[0])  # fmt: skip
+                   reuse_s=reused, reuse_hits=hits, cold_s=cold, serial_s=serial_s,
+                   dask_s=dask_s, load_avg_end=os.getloadavg()[0])  # fmt: skip
     print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
