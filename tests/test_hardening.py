@@ -31,7 +31,9 @@ from fem.resources import rigid_body_modes
 from fem.solve.modal import factor_shifted, solve_modal
 
 ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = sorted(p for p in (ROOT / "cases").glob("*.yaml") if "table1" not in p.name)
+#: the shipped case files (not the study files: those have a ``base:`` case)
+SHIPPED = sorted(p for p in (ROOT / "cases").glob("*.yaml")
+                 if "base" not in yaml.safe_load(p.read_text()))  # fmt: skip
 
 
 def _paths(node, prefix=""):
