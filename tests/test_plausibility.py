@@ -5,13 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+import yaml
 
 from fem.case import case_warnings, load_case, response_warnings
 from fem.units import G_ACCEL
 
 ROOT = Path(__file__).resolve().parents[1]
 L35 = ROOT / "cases" / "l35.yaml"
-SHIPPED = [p for p in sorted((ROOT / "cases").glob("*.yaml")) if p.name != "table1.yaml"]
+#: the shipped case files (not the study files: those have a ``base:`` case)
+SHIPPED = [p for p in sorted((ROOT / "cases").glob("*.yaml"))
+           if "base" not in yaml.safe_load(p.read_text())]  # fmt: skip
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.name for p in SHIPPED])
