@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
@@ -14,8 +15,10 @@ def register(sub) -> None:
         help="run a design study: beam, 3D and closed-form f1 and S_j for many designs",
         description="Expand a study file (a grid or a list of case variants of one base "
         "case), run every design by the beam model, the 3D model and the closed forms, and "
-        "write study.csv, study.md and f1.png. Designs run as Dask tasks on a local "
-        "cluster (one worker process per core) or on the cluster given by --scheduler.",
+        "write study.csv, study.md, f1.png and tradeoff.png (S_j vs f1). Each design is "
+        "evaluated for its columns only (one mode, one factorization, one static solve). "
+        "Designs run as Dask tasks on a local cluster (one worker process per core) or on "
+        "the cluster given by --scheduler; finished rows go to OUT.partial.jsonl meanwhile.",
     )
     p.add_argument("study", type=Path, help="study file (YAML)")
     p.add_argument(
@@ -32,13 +35,14 @@ def register(sub) -> None:
         "--workers", type=int, default=None, metavar="N",
         help="worker processes of the local cluster (default: one per core)",
     )  # fmt: skip
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--no-progress", action="store_true",
+        help="no progress (default: a bar on a terminal, otherwise a line every 10 s)",
+    )  # fmt: skip
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    import sys
-
     from fem.errors import CaseError
     from fem.io.staging import staged_directory, writing
     from fem.study import load_study, run_dask, run_serial, write_study
@@ -58,15 +62,29 @@ def run(args) -> int:
         f"study {study.name}: {len(study.designs)} designs x [{', '.join(study.methods)}] "
         f"{where} -> {out}/"
     )
-    progress = not args.no_progress and sys.stderr.isatty()
+    progress = not args.no_progress
     with staged_directory(out, "study") as stage:  # the destination is checked first
-        if args.serial:
-            rows = run_serial(study, progress=progress)
-        else:
-            rows = run_dask(study, args.scheduler, args.workers, progress=progress)
+        partial = Path(out).parent / f"{Path(out).name}.partial.jsonl"
+        echo(f"  rows are appended to {partial} as designs finish (removed at the end)")
+        with writing(partial, "--out"), open(partial, "w", encoding="utf-8") as sink:
+
+            def on_row(row: dict) -> None:
+                sink.write(json.dumps(row, default=str) + "\n")
+                sink.flush()
+
+            try:
+                if args.serial:
+                    rows = run_serial(study, progress=progress, on_row=on_row)
+                else:
+                    rows = run_dask(study, args.scheduler, args.workers, progress, on_row=on_row)
+            except BaseException:  # Ctrl-C, SIGTERM, a lost scheduler: keep what is done
+                sink.flush()
+                echo(f"  the designs finished so far are in {partial} (one JSON row a line)")
+                raise
         elapsed = time.perf_counter() - t0
         with writing(out):
             write_study(stage, study, rows, elapsed)
+    partial.unlink(missing_ok=True)
     print((Path(out) / "study.md").read_text(encoding="utf-8"))
     failed = [r for r in rows if r.get("error")]
     for r in failed:
