@@ -1,11 +1,11 @@
 """The targets' values for one set of parameter values, at the least cost the targets allow.
 
-A minimal evaluator until the study's cheap evaluation of summary keys lands in
-``fem/study/`` (then this module should call it): the case with the parameters set is run
-through :func:`fem.pipeline.analyse` with only what the targets need (modal keys: as many
-modes as the highest index asks for, the harmonic sweep and the transient dropped; sweep
-keys: the case's own modes and sweep), and the keys are read from
-:func:`fem.io.outputs.summary`, the same numbers ``jerkfem run`` writes.
+The case with the parameters set, with what no target needs left out (the harmonic sweep
+and the transient when no target reads them), is evaluated by the design studies' own
+:func:`fem.study.evaluation.cheapest_analysis`: the lean analysis (the modes the keys
+need, one factorization of K, one static solve, the band by one mode plus the static
+residual) when every target is one of its keys, else the whole pipeline. The keys are read
+from :func:`fem.io.outputs.summary`, the same numbers ``jerkfem run`` writes.
 """
 
 from __future__ import annotations
@@ -77,11 +77,12 @@ class Evaluator:
     def summary_at(self, values: Sequence[float], element: str) -> dict:
         """The summary (as summary.json holds it) of the case at ``values`` on ``element``."""
         from fem.io.outputs import summary
-        from fem.pipeline import analyse
+        from fem.study.evaluation import cheapest_analysis
 
         memo_key = (element, tuple(float(v) for v in values))
         if memo_key not in self._memo:
-            analysis = analyse(self.case_at(values, element))
+            keys = [t.key for t in self.targets]
+            analysis = cheapest_analysis(self.case_at(values, element), keys)
             self.counts[element] = self.counts.get(element, 0) + 1
             self._memo[memo_key] = (_plain(summary(analysis, "")), analysis.warnings)
         return self._memo[memo_key][0]

@@ -8,7 +8,7 @@ import re
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -20,6 +20,9 @@ from fem.sensor import G_ACCEL, band_statistics
 from fem.solve.threads import single_threaded_blas
 from fem.study.constants import CRITERION, DEG
 from fem.study.placeholders import case_with
+
+if TYPE_CHECKING:
+    from fem.pipeline import Analysis
 
 
 def _ratio_at(case: Case, f_hz: float) -> float:
@@ -225,6 +228,21 @@ def modes_needed(case: Case, keys: Sequence[str]) -> int:
     return need
 
 
+def cheapest_analysis(case: Case, keys: Sequence[str]) -> Analysis:
+    """The least :class:`~fem.pipeline.Analysis` whose summary holds ``keys``: the lean
+    analysis (:func:`fem.study.lean.lean_analysis`, the modes the keys need) when every
+    key is one of :data:`LEAN_KEYS`, else the whole pipeline. ``jerkfem study`` and
+    ``jerkfem fit`` both evaluate designs through it."""
+    if all(_is_lean(k) for k in keys):
+        from fem.study.lean import lean_analysis
+
+        with single_threaded_blas():
+            return lean_analysis(case, modes_needed(case, keys))
+    from fem.pipeline import analyse
+
+    return analyse(case)
+
+
 def evaluate_keys(case: Case, keys: Sequence[str]) -> dict[str, Any]:
     """The values of summary.json ``keys`` (dotted, as in summary.json:
     ``modal.frequencies_hz[0]``, ``sensitivity.S_j_band_mean_deg_s_per_G_s``,
@@ -238,18 +256,10 @@ def evaluate_keys(case: Case, keys: Sequence[str]) -> dict[str, Any]:
     have, and the pipeline's errors (CaseError, ModelError, SolverError) for a bad case.
     """
     from fem.io.outputs import summary
-    from fem.study.lean import lean_analysis
 
     keys = list(keys)
     steps = {k: _steps(k) for k in keys}
-    if all(_is_lean(k) for k in keys):
-        with single_threaded_blas():
-            analysis = lean_analysis(case, modes_needed(case, keys))
-    else:
-        from fem.pipeline import analyse
-
-        analysis = analyse(case)
-    data = summary(analysis, "")
+    data = summary(cheapest_analysis(case, keys), "")
     out: dict[str, Any] = {}
     for k in keys:
         try:
