@@ -5,4 +5,4 @@ parser and sets ``func`` to the function running it (returns the exit status).""
 COMMANDS = (
     "run", "check", "render", "study", "convergence", "transient", "shaker", "calibrate",
     "fit", "compare",
-)
+)  # fmt: skip
