@@ -106,8 +106,11 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status.
 
     Called without ``argv`` (the ``jerkfem`` program), a command that asks for it with
-    ``fast_exit=True`` (``run``) ends the process right here once it is done (see
-    :func:`_exit_now`; not under a profiler or tracer, see :func:`_observed`).
+    ``fast_exit=True`` (``run``) and succeeds ends the process right here (see
+    :func:`_exit_now`; not under a profiler or tracer, see :func:`_observed`). A command
+    that fails or is interrupted ends through the interpreter's teardown, whose
+    finalizers release what multiprocessing holds (a renderer pool still starting), so
+    that the one line stays the last.
     """
     _received.clear()
     previous = _install_handlers()
@@ -122,8 +125,8 @@ def main(argv: list[str] | None = None) -> int:
             code = _interrupted(None)
         else:
             code = _dispatch(args)
-            if argv is None and getattr(args, "fast_exit", False) and not _observed():
-                _exit_now(code)
+            if argv is None and code == 0 and getattr(args, "fast_exit", False):
+                _exit_now(code)  # a failed or interrupted command tears down as usual
     except KeyboardInterrupt as exc:  # between the steps above
         code = _interrupted(exc)
     finally:
@@ -139,9 +142,11 @@ def _observed() -> bool:
 
 def _exit_now(code: int) -> None:
     """End the program with ``code`` without the interpreter's teardown (measured by
-    ``benchmarks/latency.py --optimisations``: 0.7 s once matplotlib is loaded). Every
-    file is closed and the renderer worker has ended by now; only the standard streams
-    need flushing."""
+    ``benchmarks/latency.py --optimisations``: 0.7 s once matplotlib is loaded), unless a
+    profiler or tracer waits for it. Every file is closed and the renderer worker has
+    ended by now; only the standard streams need flushing."""
+    if _observed():
+        return
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

@@ -293,9 +293,16 @@ def _check_after(box: Sandbox, out: Path, before_digest: dict, before_state: dic
     """Previous results byte-identical or new ones complete; no strays. True if new."""
     box.assert_no_processes()
     after = digest(out)
+    parent = box.state()["parent"]
     if after != before_digest:
+        # the signal came after the exchange: the new results, complete (their file set
+        # is the interrupted run's, not the earlier one's); nothing else may have changed
         assert_complete(out)
-    assert box.state()["parent"] == before_state["parent"]
+        inside = out.name + os.sep
+        parent = {p for p in parent if not p.startswith(inside)}
+        before_state = {**before_state, "parent": {
+            p for p in before_state["parent"] if not p.startswith(inside)}}  # fmt: skip
+    assert parent == before_state["parent"]
     assert box.state()["tmp"] == before_state["tmp"]
     assert box.state()["home"] == before_state["home"]
     return after != before_digest
