@@ -378,6 +378,32 @@ def _swept_beam(grid, mode: int, u: np.ndarray):
     return grid_from_arrays(corners, "hexahedron", hexahedra, moved)
 
 
+def _swept_beam_probe(grid, tag: str, u: np.ndarray):
+    """A beam model's probe response as its swept sections: the grid of
+    :func:`swept_sections` and the corners' complex displacements (per G), or None for a
+    grid without the sections or the rotations (``rot_per_G_<f>Hz_real``/``_imag``)."""
+    rotation = "rot" + tag[len("u") :]
+    data = getattr(grid, "field_data", {})
+    if _is_volume(grid) or f"{rotation}_real" not in grid.point_data:
+        return None
+    if "beam_section_half_sizes_m" not in data or "beam_orientation" not in data:
+        return None
+    cells = np.asarray(grid.cells_dict.get(3, np.zeros((0, 2))), np.int64)  # VTK_LINE
+    half = np.asarray(data["beam_section_half_sizes_m"], float).reshape(-1, 2)
+    if cells.shape[0] != half.shape[0] or cells.shape[0] != grid.n_cells:
+        return None
+    theta = np.asarray(grid.point_data[f"{rotation}_real"], float) + 1j * np.asarray(
+        grid.point_data[f"{rotation}_imag"], float
+    )
+    # the corners' motion is linear in u and theta: the two parts are swept separately
+    corners, hexahedra, moved = swept_sections(
+        np.asarray(grid.points, float), cells, np.asarray(data["beam_orientation"], float),
+        half, {"real": (u.real, theta.real), "imag": (u.imag, theta.imag)},
+    )  # fmt: skip
+    solid = grid_from_arrays(corners, "hexahedron", hexahedra, {})
+    return solid, moved["real"] + 1j * moved["imag"]
+
+
 def _marker_of(marker: dict[str, Any] | None, field: str):
     if not marker or field not in marker.get("displacements", {}):
         return None
@@ -409,6 +435,9 @@ def render_probe(
     u = np.asarray(grid.point_data[f"{tag}_real"], float) + 1j * np.asarray(
         grid.point_data[f"{tag}_imag"], float
     )
+    swept = _swept_beam_probe(grid, tag, u)
+    if swept is not None:  # a beam model's harmonic.vtu: drawn as its swept sections
+        grid, u = swept
     shape = _peak_phase(u)
     amplitude_mm = np.linalg.norm(np.abs(u), axis=1) * 1e3
     title = f"Harmonic response at {f:.4g} Hz (peak phase), per 1 G base acceleration"

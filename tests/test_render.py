@@ -292,3 +292,36 @@ def test_render_command_draws_a_beam_run_as_its_swept_sections(tmp_path: Path) -
     assert abs(d[left, 2].mean() + d[right, 2].mean()) < 0.05 * abs(d[left, 2].mean())
     assert main(["render", str(out), "--mode", "2"]) == 0
     assert_not_blank(out / "mode_2.png")
+
+
+def test_render_command_draws_a_beam_probe_as_its_swept_sections(tmp_path: Path) -> None:
+    """harmonic.vtu of a beam run holds the probes' rotations and the sections: the probe
+    response is drawn as the swept solid, whose corners move by u + theta x r (at the
+    40 Hz probe of the L-35 beam model the strip bends: the tip's top corners move along
+    x by theta_y t more than its bottom corners, theta_y the tip node's rotation)."""
+    import pyvista as pv
+
+    from fem.render import _swept_beam_probe, probe_fields
+
+    out = tmp_path / "beam"
+    argv = ["cases/l35.yaml", "--set", "mesh.element=beam", "--set", "output.plots=false"]
+    assert main(["run", *argv, "--set", "output.render=false", "--out", str(out)]) == 0
+    grid = pv.read(out / "harmonic.vtu")
+    tag = probe_fields(list(grid.point_data))[40.0]
+    assert "rot_per_G_40Hz_real" in grid.point_data
+    u = np.asarray(grid.point_data[f"{tag}_real"]) + 1j * np.asarray(grid.point_data[f"{tag}_imag"])
+    solid, corners = _swept_beam_probe(grid, tag, u)
+    assert solid.n_cells == grid.n_cells and corners.shape == (solid.n_points, 3)
+    p = np.asarray(solid.points)
+    tip = np.isclose(p[:, 0], 0.035)
+    top, bottom = tip & (p[:, 2] > 0), tip & (p[:, 2] < 0)
+    nodes = np.asarray(grid.points)
+    tip_node = int(np.argmin(np.linalg.norm(nodes - np.array([0.035, 0.0, 0.0]), axis=1)))
+    theta_y = (np.asarray(grid.point_data["rot_per_G_40Hz_real"])[tip_node, 1]
+               + 1j * np.asarray(grid.point_data["rot_per_G_40Hz_imag"])[tip_node, 1])  # fmt: skip
+    thickness = p[top, 2].max() - p[bottom, 2].min()
+    spread = corners[top, 0].mean() - corners[bottom, 0].mean()  # (theta x r)_x = theta_y z
+    assert abs(theta_y) > 0
+    assert abs(spread - theta_y * thickness) < 1e-9 * abs(theta_y * thickness)
+    assert main(["render", str(out), "--probe", "40 Hz"]) == 0
+    assert_not_blank(out / "probe_40Hz.png")

@@ -67,6 +67,7 @@ UNITS = (
     (re.compile(r"rotation_\d+$"), "rad (on the scale of the mode_N of the same number)"),
     (re.compile(r".*_phase_deg$"), "deg"),
     (re.compile(r"u_per_G_.*"), "m per G of base acceleration (complex amplitude parts)"),
+    (re.compile(r"rot_per_G_.*"), "rad per G of base acceleration (complex amplitude parts)"),
     (re.compile(r"(displacement|u)$"), "m"),
     (
         re.compile(r"von_mises_pa_per_G_.*"),

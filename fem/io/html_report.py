@@ -41,6 +41,7 @@ SECTIONS = (
     ("modes", "Modes"),
     ("closed-form", "Closed-form comparison"),
     ("static", "Static 1 G"),
+    ("stresses", "Stresses"),
     ("harmonic", "Harmonic response: Bode plots"),
     ("table3", "Probe amplitudes"),
     ("calibration", "Calibration curve and fit"),
@@ -308,6 +309,8 @@ def html_report(
     title = f"jerkfem report: {case.name}"
     sections = dict(SECTIONS)
     present = {"design", "checks", "model", "modes", "closed-form", "static"}
+    if getattr(analysis, "stresses", None) is not None:
+        present.add("stresses")
     if analysis.harmonic is not None:
         present |= {"sensitivity", "harmonic", "table3", "calibration"}
     if analysis.transient is not None:
@@ -360,9 +363,15 @@ def html_report(
             _table(*report.static_rows(analysis)),
         ],
     )
+    if "stresses" in present:
+        section(
+            "stresses",
+            [f"<p>{html.escape(report.STRESS_NOTE)}</p>", _table(*report.stress_rows(analysis))],
+        )
     h = analysis.harmonic
     if h is not None:
         figure_of = " (paper Figure 12)" if paper is not None else ""
+        electrical_of = " (paper Figure 13)" if paper is not None else ""
         levels_of = " (paper Fig. 11)" if paper is not None else ""
         section(
             "harmonic",
@@ -372,6 +381,11 @@ def html_report(
                 _figure(
                     d / "levels.png",
                     f"Tip deflection and angular velocity for each acceleration level{levels_of}",
+                ),
+                _figure(
+                    d / "electrical.png",
+                    f"The electrical domain: the gyroscope's output per G and per G/s, in mV"
+                    f"{electrical_of}",
                 ),
             ],
         )

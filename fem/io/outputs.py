@@ -322,14 +322,20 @@ def _write_harmonic(analysis: Analysis, d: Path, stages: _Clock) -> None:
             fields[f"{tag}_imag"] = u.imag
             fields[f"{tag}_amplitude"] = np.abs(u)
             fields[f"{tag}_phase_deg"] = np.angle(u, deg=True)
+        model = analysis.model
+        if model.dofs_per_node == 6:  # a beam model: the nodes' rotations per G too
+            n = model.mesh.n_nodes
+            for fp, q in h.probe_states.items():
+                theta = model.reduction.expand(q)[: 6 * n].reshape(n, 6)[:, 3:6]
+                fields[f"rot_per_G_{fp:.6g}Hz_real"] = theta.real
+                fields[f"rot_per_G_{fp:.6g}Hz_imag"] = theta.imag
         if analysis.stresses is not None:  # the largest over the phase cycle, Pa per G
             for fp, vm in analysis.stresses.probe_von_mises_pa_per_g.items():
                 fields[f"von_mises_pa_per_G_{fp:.6g}Hz"] = vm
-        write_vtu(
-            d / "harmonic.vtu", analysis.model.mesh, fields,
-            {"frequencies_hz": analysis.modal.frequencies_hz,
-             "probe_frequencies_hz": list(h.probe_fields)},
-        )  # fmt: skip
+        field_data = mode_field_data(model, analysis.modal, analysis.case)
+        field_data.pop("gyroscope_displacements", None)  # per mode; probes have none
+        field_data["probe_frequencies_hz"] = list(h.probe_fields)
+        write_vtu(d / "harmonic.vtu", model.mesh, fields, field_data)
     stages.lap("write harmonic tables")
     if analysis.case.output.plots:
         from fem import plot  # matplotlib: imported only by runs that draw

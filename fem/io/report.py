@@ -128,6 +128,50 @@ def static_rows(analysis: Analysis) -> Rows:
     return header, rows
 
 
+STRESS_NOTE = (
+    "Von Mises stresses recovered at the elements' Gauss points and extrapolated to the "
+    "nodes (beams: the section corners). The largest is taken everywhere, the strip's root "
+    "included, where the re-entrant corner against the base makes the elastic stress "
+    "singular: that value grows as the mesh is refined. The top-face bending stress "
+    "(sigma_xx, the mean across the width; stress_along_strip.csv gives it along the "
+    "strip) is the design value away from the corner. At a probe, the stresses are the "
+    "largest over the phase cycle."
+)
+
+
+def stress_rows(analysis: Analysis) -> Rows:
+    """The largest von Mises and top-face bending stresses at the static load and at each
+    probe's largest level, with their share of the yield strength when the case has one."""
+    stresses = analysis.stresses
+    yields = [
+        m.yield_strength
+        for m in (analysis.case.material, analysis.case.base_material)
+        if m is not None and getattr(m, "yield_strength", None)
+    ]
+    yield_pa = min(yields) if yields else None
+    header = ["load", "largest von Mises (MPa)", "where: x, y, z (mm)",
+              "top-face bending (MPa)"]  # fmt: skip
+    if yield_pa is not None:
+        header.append(f"von Mises / yield {yield_pa / 1e6:.4g} MPa")
+
+    def row(label: str, summary) -> list:
+        where = ", ".join(f"{c * 1e3:.3g}" for c in summary.location_m)
+        cells = [label, summary.max_von_mises_pa / 1e6, where,
+                 summary.max_bending_stress_pa / 1e6]  # fmt: skip
+        if yield_pa is not None:
+            cells.append(f"{100 * summary.max_von_mises_pa / yield_pa:.3g} %")
+        return cells
+
+    rows = [row(f"static {analysis.static.accel / STANDARD_GRAVITY:g} G", stresses.static)]
+    levels = analysis.harmonic.levels if analysis.harmonic is not None else ()
+    for probe in stresses.probes:
+        if probe.per_level:
+            level_g = levels[-1] / STANDARD_GRAVITY if len(levels) else float("nan")
+            label = f"{probe.probe} ({probe.frequency_hz:.5g} Hz), {level_g:g} G"
+            rows.append(row(label, probe.per_level[-1]))
+    return header, rows
+
+
 def harmonic_sentence(analysis: Analysis) -> str:
     """Method, damping and frequency grid of the sweep."""
     harmonic = analysis.harmonic
@@ -385,6 +429,8 @@ def markdown_report(analysis: Analysis) -> str:
         _table(*static_rows(analysis)),
         "",
     ]
+    if getattr(analysis, "stresses", None) is not None:
+        out += ["## Stresses", "", STRESS_NOTE, "", _table(*stress_rows(analysis)), ""]
     if analysis.harmonic is not None:
         layout = " (paper Table 3 layout)" if paper is not None else ""
         out += [
