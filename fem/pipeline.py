@@ -137,6 +137,20 @@ class Analysis:
     stresses: Stresses | None = None
 
 
+def static_result(case: Case, model: Model, static_unit: np.ndarray) -> StaticResult:
+    """The 1 G static result from the displacement per unit base acceleration along the
+    excitation direction: the tip deflection and the gyroscope's rotation."""
+    direction = case.harmonic.direction if case.harmonic else "z"
+    tip, gyro = f"tip_u{direction}", f"gyro_r{case.sensor.axis}"
+    tip_static = float(model.read(tip, static_unit)) if tip in model.readouts else np.nan
+    return StaticResult(
+        G_ACCEL,
+        static_unit * G_ACCEL,
+        abs(tip_static) * G_ACCEL,
+        abs(float(model.read(gyro, static_unit))) * G_ACCEL,
+    )
+
+
 def damping_model(spec) -> DampingModel:
     """DampingModel from the case's harmonic.damping."""
     if spec.kind == "ratio":
@@ -235,15 +249,7 @@ def analyse(
         static_unit = stages.run("static solve", solve_static_shifted, model.K, load_unit, lu_shift)
     if static_unit is None:
         static_unit = stages.run("static solve", solve_static, model.K, load_unit)
-    gyro = f"gyro_r{case.sensor.axis}"
-    tip = f"tip_u{direction}"
-    tip_static = float(model.read(tip, static_unit)) if tip in model.readouts else np.nan
-    static = StaticResult(
-        G_ACCEL,
-        static_unit * G_ACCEL,
-        abs(tip_static) * G_ACCEL,
-        abs(float(model.read(gyro, static_unit))) * G_ACCEL,
-    )
+    static = static_result(case, model, static_unit)
     harmonic = None
     if case.harmonic is not None:
         if prepared.sweep is not None and echo is not None:

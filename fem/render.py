@@ -356,50 +356,51 @@ def render_mode(
     )  # fmt: skip
 
 
-def _swept_beam(grid, mode: int, u: np.ndarray):
-    """The solid of :func:`swept_sections` for a beam model's line grid whose file holds
-    the sections (field data ``beam_section_half_sizes_m``, ``beam_orientation``) and the
-    mode's rotations (``rotation_N``); None for any other grid."""
+def _beam_solid(grid, fields: dict[str, tuple[np.ndarray, np.ndarray]]):
+    """:func:`swept_sections` of a beam model's line grid whose file holds the sections
+    (field data ``beam_section_half_sizes_m``, ``beam_orientation``): (corners, hexahedra,
+    moved corners per field), or None for any other grid."""
     data = getattr(grid, "field_data", {})
-    rotation = f"rotation_{mode}"
-    if _is_volume(grid) or rotation not in grid.point_data:
+    if _is_volume(grid) or "beam_section_half_sizes_m" not in data:
         return None
-    if "beam_section_half_sizes_m" not in data or "beam_orientation" not in data:
+    if "beam_orientation" not in data:
         return None
     cells = np.asarray(grid.cells_dict.get(3, np.zeros((0, 2))), np.int64)  # VTK_LINE
     half = np.asarray(data["beam_section_half_sizes_m"], float).reshape(-1, 2)
     if cells.shape[0] != half.shape[0] or cells.shape[0] != grid.n_cells:
         return None
-    theta = np.asarray(grid.point_data[rotation], float)
-    corners, hexahedra, moved = swept_sections(
+    return swept_sections(
         np.asarray(grid.points, float), cells, np.asarray(data["beam_orientation"], float),
-        half, {f"mode_{mode}": (u, theta)},
+        half, fields,
     )  # fmt: skip
-    return grid_from_arrays(corners, "hexahedron", hexahedra, moved)
+
+
+def _swept_beam(grid, mode: int, u: np.ndarray):
+    """The solid of :func:`_beam_solid` for a mode whose rotations (``rotation_N``) the
+    grid holds; None for any other grid."""
+    rotation = f"rotation_{mode}"
+    if rotation not in grid.point_data:
+        return None
+    theta = np.asarray(grid.point_data[rotation], float)
+    swept = _beam_solid(grid, {f"mode_{mode}": (u, theta)})
+    return None if swept is None else grid_from_arrays(swept[0], "hexahedron", *swept[1:])
 
 
 def _swept_beam_probe(grid, tag: str, u: np.ndarray):
     """A beam model's probe response as its swept sections: the grid of
-    :func:`swept_sections` and the corners' complex displacements (per G), or None for a
+    :func:`_beam_solid` and the corners' complex displacements (per G), or None for a
     grid without the sections or the rotations (``rot_per_G_<f>Hz_real``/``_imag``)."""
     rotation = "rot" + tag[len("u") :]
-    data = getattr(grid, "field_data", {})
-    if _is_volume(grid) or f"{rotation}_real" not in grid.point_data:
-        return None
-    if "beam_section_half_sizes_m" not in data or "beam_orientation" not in data:
-        return None
-    cells = np.asarray(grid.cells_dict.get(3, np.zeros((0, 2))), np.int64)  # VTK_LINE
-    half = np.asarray(data["beam_section_half_sizes_m"], float).reshape(-1, 2)
-    if cells.shape[0] != half.shape[0] or cells.shape[0] != grid.n_cells:
+    if f"{rotation}_real" not in grid.point_data:
         return None
     theta = np.asarray(grid.point_data[f"{rotation}_real"], float) + 1j * np.asarray(
         grid.point_data[f"{rotation}_imag"], float
     )
     # the corners' motion is linear in u and theta: the two parts are swept separately
-    corners, hexahedra, moved = swept_sections(
-        np.asarray(grid.points, float), cells, np.asarray(data["beam_orientation"], float),
-        half, {"real": (u.real, theta.real), "imag": (u.imag, theta.imag)},
-    )  # fmt: skip
+    swept = _beam_solid(grid, {"real": (u.real, theta.real), "imag": (u.imag, theta.imag)})
+    if swept is None:
+        return None
+    corners, hexahedra, moved = swept
     solid = grid_from_arrays(corners, "hexahedron", hexahedra, {})
     return solid, moved["real"] + 1j * moved["imag"]
 

@@ -36,9 +36,8 @@ from fem.builders import build_model
 from fem.case import Case
 from fem.errors import ModelError, SolverError
 from fem.model import AXES
-from fem.pipeline import Analysis, StaticResult, harmonic_sweep
+from fem.pipeline import Analysis, harmonic_sweep, static_result
 from fem.resources import check_mesh_size
-from fem.sensor import G_ACCEL
 from fem.solve.linalg import Factorization, factorize
 from fem.solve.modal import solve_modal
 
@@ -103,14 +102,7 @@ def lean_analysis(case: Case, n_modes: int = 1, warm: Warm = WARM) -> Analysis:
         start=start, ncv=ncv,
     )  # fmt: skip
     warm.keep(n, lu)
-    tip, gyro = f"tip_u{direction}", f"gyro_r{case.sensor.axis}"
-    tip_static = float(model.read(tip, static_unit)) if tip in model.readouts else np.nan
-    static = StaticResult(
-        G_ACCEL,
-        static_unit * G_ACCEL,
-        abs(tip_static) * G_ACCEL,
-        abs(float(model.read(gyro, static_unit))) * G_ACCEL,
-    )
+    static = static_result(case, model, static_unit)
     harmonic = None
     if case.harmonic is not None:
         spec = dataclasses.replace(case.harmonic, method="modal", probes=())
