@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 
 from fem.errors import ModelError
 from fem.solve.lowrank import SparsePlusLowRank
@@ -201,14 +202,55 @@ class Reduction:
 
 
 def principal_submatrix(A: sp.spmatrix, kept: np.ndarray) -> sp.csr_matrix:
-    """``A[kept][:, kept]`` without stored zeros: the same matrix, entry for entry and in
-    the same (sorted) order, as ``P^T A P`` for the selection P with ``P[kept[j], j] = 1``,
-    by scipy's row and column selection (copying passes over nnz(A)) instead of two
-    sparse products (measured on the L-35 at 1 mm: 0.03 s against 0.17 s for K and M)."""
-    sub = sp.csr_matrix(A)[kept][:, kept]
-    sub.eliminate_zeros()  # as the product does: it stores no exact zeros
-    sub.sort_indices()
+    """``A[kept][:, kept]`` without stored zeros, rows sorted: the same matrix, entry for
+    entry and in the same order, as ``P^T A P`` for the selection P with
+    ``P[kept[j], j] = 1``.
+
+    One pass over the kept rows counts, a second copies (:func:`_select_rows_columns`):
+    the result is written once, into arrays allocated once. scipy's ``A[kept][:, kept]``
+    builds the row selection, then the column selection, each in new arrays, and its
+    column step sorts; on the L-35 at 0.5 mm (K and M, 165k DOFs) that took 2.2 s in a
+    fresh process, mostly first touches of new memory (``benchmarks/latency.py
+    --optimisations``)."""
+    A = sp.csr_matrix(A)
+    if not A.has_canonical_format:  # duplicates summed, rows sorted (as the product)
+        A = A.copy()
+        A.sum_duplicates()
+    kept = np.asarray(kept, dtype=np.int64)
+    column_of = np.full(A.shape[1], -1, dtype=np.int64)
+    column_of[kept] = np.arange(kept.size)
+    indptr, indices, data = _select_rows_columns(A.indptr, A.indices, A.data, kept, column_of)
+    sub = sp.csr_matrix((data, indices, indptr.astype(indices.dtype)), shape=(kept.size,) * 2)
+    sub.has_sorted_indices = True
     return sub
+
+
+@njit(cache=True)
+def _select_rows_columns(indptr, indices, data, rows, column_of):
+    """CSR arrays of the rows ``rows`` and the columns c with ``column_of[c] >= 0``
+    (renumbered to ``column_of[c]``, an increasing map: sorted rows stay sorted), stored
+    zeros dropped; the indices in the dtype of ``indices``, indptr in int64."""
+    n = rows.size
+    out_ptr = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        r = rows[i]
+        count = 0
+        for p in range(indptr[r], indptr[r + 1]):
+            if column_of[indices[p]] >= 0 and data[p] != 0.0:
+                count += 1
+        out_ptr[i + 1] = out_ptr[i] + count
+    out_idx = np.empty(out_ptr[n], dtype=indices.dtype)  # fits: a part of ``indices``
+    out_val = np.empty(out_ptr[n], dtype=data.dtype)
+    for i in range(n):
+        r = rows[i]
+        q = out_ptr[i]
+        for p in range(indptr[r], indptr[r + 1]):
+            c = column_of[indices[p]]
+            if c >= 0 and data[p] != 0.0:
+                out_idx[q] = c
+                out_val[q] = data[p]
+                q += 1
+    return out_ptr, out_idx, out_val
 
 
 def build_reduction(
