@@ -245,7 +245,9 @@ def analyse(
     direction = case.harmonic.direction if case.harmonic else "z"
     load_unit = -model.influence[:, AXES[direction]]  # per unit base acceleration
     static_unit = None
-    if sigma < 0:
+    if sigma == 0.0:  # the factor of K itself: one solve
+        static_unit = stages.run("static solve", solve_static, model.K, load_unit, "auto", lu_shift)
+    elif sigma < 0:
         static_unit = stages.run("static solve", solve_static_shifted, model.K, load_unit, lu_shift)
     if static_unit is None:
         static_unit = stages.run("static solve", solve_static, model.K, load_unit)

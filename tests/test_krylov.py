@@ -65,9 +65,11 @@ def test_krylov_equals_the_direct_solves_through_resonance(which, damping, reque
     assert np.all(solution.residuals <= solution.limits)
     krylov = solution.coefficients[:, :, 0] @ np.asarray(R @ solution.basis).T
     direct = full_transfer(model.K, model.M, load, freqs, damping, R)
-    # the beam's rotational DOFs put its rounding floor higher: there the two direct
-    # backends (PARDISO, SuperLU) differ by 6.5e-9 and Krylov from either by 1.4e-8
-    limit = 1e-8 if which == "small" else 3e-8
+    # both are at their rounding floor: the beam's rotational DOFs put it higher (the two
+    # direct backends, PARDISO and SuperLU, differ by 6.5e-9 and Krylov from either by
+    # 1.4e-8); the small model's was 0.9e-8 with the modal damping's modes computed at a
+    # negative shift, 1.2e-8 with them computed on K's own factor (session 5)
+    limit = 2e-8 if which == "small" else 3e-8
     assert _relative(krylov[:, 0], direct[:, 0]) < limit  # tip deflection
     assert _relative(krylov[:, 1], direct[:, 1]) < limit  # gyroscope rotation
     assert solution.factorizations <= 2 and solution.basis.shape[1] < 40

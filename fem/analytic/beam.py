@@ -14,9 +14,8 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
-from fem.analytic._common import FloatOrArray, as_result, bracket_roots
+from fem.analytic._common import FloatOrArray, as_result, bisect_roots, bracket_roots
 
 
 def rectangle_second_moment(width: ArrayLike, thickness: ArrayLike) -> FloatOrArray:
@@ -37,21 +36,19 @@ def rectangle_second_moment(width: ArrayLike, thickness: ArrayLike) -> FloatOrAr
 def cantilever_beta_l(n_modes: int) -> NDArray[np.float64]:
     """Roots beta_n L of the clamped-free frequency equation ``1 + cos(x) cosh(x) = 0``.
 
-    Solved as ``cos(x) + 1/cosh(x) = 0`` (no overflow) by brentq on the bracket
-    [(n-1) pi, n pi], which holds exactly one root for every n >= 1.
+    Solved as ``cos(x) + 1/cosh(x) = 0`` (no overflow) by bisection on the brackets
+    [(n-1) pi, n pi], each of which holds exactly one root for every n >= 1.
     Source: Blevins Table 8-1, case "clamped-free" (1.87510, 4.69409, 7.85476, ...);
     Rao ch. 8 (cantilever frequency equation).
     """
     if n_modes < 1:
         raise ValueError(f"n_modes must be at least 1, got {n_modes}.")
 
-    def f(x: float) -> float:
-        return float(np.cos(x) + 1.0 / np.cosh(x))
+    def f(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.cos(x) + 1.0 / np.cosh(x)
 
-    roots = [
-        brentq(f, (n - 1) * np.pi, n * np.pi, xtol=1e-14, rtol=1e-15) for n in range(1, n_modes + 1)
-    ]
-    return np.array(roots)
+    n = np.arange(1, n_modes + 1, dtype=float)
+    return bisect_roots(f, (n - 1) * np.pi, n * np.pi)
 
 
 def cantilever_frequencies_hz(
@@ -162,7 +159,7 @@ def cantilever_point_mass_beta_l(
     Parameters are ``mass_ratio = m / (rho A L)``, ``position_ratio = a / L`` in [0, 1]
     and ``inertia_ratio = J / (rho A L^3)``.  The 8 x 8 characteristic determinant of
     :func:`_point_mass_matrix` is scanned from a Dunkerley lower bound of the first
-    root (so no root is skipped) and each sign change refined with brentq.
+    root (so no root is skipped) and each sign change refined by bisection.
     Reliable for mass ratios up to ~1e4.  Source: the segment-matching (transfer)
     method for beams with attached masses (Blevins ch. 8; Timoshenko, Young & Weaver),
     here for a mass anywhere along the span.

@@ -82,7 +82,7 @@ def timoshenko_cantilever_frequency_hz(
     equation is solved numerically (no approximate formula): the 4 x 4 determinant of
     :func:`_timoshenko_det` is scanned in frequency starting below the Euler-Bernoulli
     value of mode 1 (Timoshenko is always lower), splitting the scan at the cut-off
-    ``omega_c = sqrt(kGA / (rho I))`` where the basis changes, and refined by brentq.
+    ``omega_c = sqrt(kGA / (rho I))`` where the basis changes, and refined by bisection.
     Source: Rao ch. 8; Han, Benaroya & Wei (1999); Huang (1961), J. Appl. Mech. 28,
     579-584.
     For kappa -> infinity and I/(A L^2) -> 0 it tends to :func:`cantilever_frequencies_hz`.

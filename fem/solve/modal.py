@@ -40,9 +40,10 @@ class ModalResult:
 
 
 def default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
-    """A small negative shift: safely below zero so free-free systems factor, but large
-    enough to keep K - sigma M well conditioned (1e-10 of the typical element frequency
-    squared, estimated from the diagonals)."""
+    """A small negative shift, for a singular K (see :func:`factor_shifted`): safely below
+    zero so free-free systems factor, but large enough to keep K - sigma M well
+    conditioned (1e-10 of the typical element frequency squared, estimated from the
+    diagonals)."""
     kd = K.diagonal()
     md = M.diagonal()
     ok = md > 0
@@ -65,12 +66,28 @@ def factor_shifted(
 ) -> tuple[Factorization, float]:
     """Factor K - sigma M, moving sigma off an eigenvalue if it lands on one.
 
+    Without a ``shift``, sigma = 0 is tried first: a supported model's K is positive
+    definite, and its Cholesky factor then serves the static solve directly (one
+    triangular solve, exact) as well as the shift-invert eigen solve, whose lowest modes
+    converge as fast as with a shift just below zero. Only a singular K (a free or
+    under-constrained model) falls back to :func:`default_shift` (the eigen solve then
+    finds the rigid-body modes, which the pipeline reports).
+
     A mass matrix with a low-rank term (:class:`fem.solve.lowrank.SparsePlusLowRank`)
-    is factored as its sparse part plus a Woodbury correction."""
-    sigma = default_shift(K, M) if shift is None else float(shift)
+    is factored as its sparse part plus a Woodbury correction (none at sigma = 0)."""
     S, U, d = split(M)
+    if shift is None:
+        try:
+            return factorize_sum(sp.csr_matrix(K), None, None, backend=backend, definite=True), 0.0
+        except SolverError:
+            sigma = default_shift(K, M)
+    else:
+        sigma = float(shift)
     for _attempt in range(4):
         try:
+            if sigma == 0.0:
+                return factorize_sum(sp.csr_matrix(K), None, None, backend=backend,
+                                     definite=True), sigma  # fmt: skip
             A = (K - sigma * S).tocsr()  # each backend converts only if it must
             c = None if U is None else -sigma * d
             return factorize_sum(A, U, c, backend=backend, definite=sigma < 0), sigma
@@ -95,7 +112,7 @@ def solve_modal(
     start: np.ndarray | None = None,
     ncv: int | None = None,
 ) -> ModalResult:
-    """The ``n_modes`` modes nearest ``shift`` (default: just below zero, i.e. the lowest).
+    """The ``n_modes`` modes nearest ``shift`` (default: zero, i.e. the lowest).
 
     ``influence`` (n_reduced, 3) holds ``T^T M_full r_d``; ``total_mass`` the model mass.
     A shift that lands on an eigenvalue is moved by 1% of its size and retried. A
