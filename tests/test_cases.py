@@ -57,7 +57,8 @@ STUDY_OVERRIDES = {"mesh": {"element": "hex20", "size": "2.5 mm", "thickness_lay
 #: when the modal shift became 0 (session 5, the shift-invert factor of K itself, which
 #: then gives the static solve directly instead of CG to 1e-9): f1 by 5.9e-9, the mode-1
 #: probes by 1.4e-8, the band variation and the calibration intercept (differences of
-#: nearby numbers) by up to 3.1e-8. Every other key kept its 1e-10.
+#: nearby numbers) by up to 3.1e-8, the static numbers by 9e-10 (CG's own error: they
+#: are exact to round-off now), the band S_j and the slopes by 1e-9 to 4e-9.
 RUN_RTOL = 1e-7
 #: an entry of a list (``modal.participation_factor_z[3]``) is round-off when it is this
 #: small against the list's largest entry (a mode that does not move along z has a
