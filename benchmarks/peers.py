@@ -452,9 +452,27 @@ class _Counting:
         self.backend = getattr(base, "backend", "?")
 
     def solve(self, b):
+        self._count(b)
+        return self.base.solve(b)
+
+    def _count(self, b) -> None:
         self.calls += 1
         self.rhs += 1 if np.ndim(b) == 1 else int(np.shape(b)[1])
-        return self.base.solve(b)
+
+    @property
+    def cholesky_halves(self):
+        """The base's forward and backward halves, a forward one counted as one solve
+        (the eigen solve's products of L^-1 M L^-T are one substitution pair each)."""
+        halves = getattr(self.base, "cholesky_halves", None)
+        if halves is None:
+            return None
+        lower, upper = halves
+
+        def counted_lower(b):
+            self._count(b)
+            return lower(b)
+
+        return counted_lower, upper
 
 
 def worker_floor(mesh: str) -> dict[str, Any]:
@@ -467,7 +485,7 @@ def worker_floor(mesh: str) -> dict[str, Any]:
     from fem.builders.solid import reference_masses
     from fem.solve import pardiso
     from fem.solve.modal import factor_shifted, solve_modal
-    from fem.solve.static import solve_static_shifted
+    from fem.solve.static import solve_static, solve_static_shifted
 
     build("2mm")
     _warm_backend("auto")
@@ -526,10 +544,81 @@ def worker_floor(mesh: str) -> dict[str, Any]:
     out["one_solve_s"] = min(_timed(lambda: lu.solve(x)) for _ in range(5))
     counted = _Counting(lu)
     t = time.perf_counter()
-    solve_static_shifted(model.K, -model.influence[:, 2], counted)
+    if sigma == 0.0:  # as the pipeline: K's own factor, one solve
+        solve_static(model.K, -model.influence[:, 2], "auto", counted)
+    else:
+        solve_static_shifted(model.K, -model.influence[:, 2], counted)
     out["static_s"], out["static_solves"] = time.perf_counter() - t, counted.rhs
+    out["sigma"] = sigma
     out["n_modes"] = int(modal.frequencies_hz.size)
+    out.update(_session5_rows(model, K, M, kept_of(model), lu, sigma, case.modal.modes))
     out.update(machine_rates())
+    return out
+
+
+def kept_of(model) -> np.ndarray | None:
+    return model.reduction.kept_mesh_dofs()
+
+
+class _SolveOnly:
+    """A factorization seen through ``solve`` alone (no Cholesky halves): the eigen solve
+    then takes ARPACK's generalized shift-invert mode, as before session 5."""
+
+    def __init__(self, base):
+        self.base, self.backend = base, getattr(base, "backend", "?")
+
+    def solve(self, b):
+        return self.base.solve(b)
+
+
+def _scipy_principal_submatrix(A, kept: np.ndarray):
+    """The reduction before session 5: scipy's row then column selection."""
+    import scipy.sparse as sp
+
+    sub = sp.csr_matrix(A)[kept][:, kept]
+    sub.eliminate_zeros()
+    sub.sort_indices()
+    return sub
+
+
+def _session5_rows(model, K, M, kept, lu, sigma: float, n_modes: int) -> dict[str, float]:
+    """Session 5's optimisations, each timed with and without (best of 3; the principal
+    submatrix also in its first call here, whose new memory is what it saves)."""
+    from fem.constraints import principal_submatrix
+    from fem.solve.modal import default_shift, factor_shifted, solve_modal
+    from fem.solve.static import solve_static, solve_static_shifted
+
+    out: dict[str, float] = {}
+    if kept is not None:
+        out["submatrix_numba_s"] = min(
+            _timed(lambda: (principal_submatrix(K, kept), principal_submatrix(M, kept)))
+            for _ in range(3)
+        )  # fmt: skip
+        out["submatrix_scipy_s"] = min(
+            _timed(lambda: (_scipy_principal_submatrix(K, kept),
+                            _scipy_principal_submatrix(M, kept)))
+            for _ in range(3)
+        )  # fmt: skip
+    if sigma == 0.0 and getattr(lu, "cholesky_halves", None) is not None:
+        args = (model.K, model.M, n_modes, model.influence, model.total_mass, 0.0, "auto", 1e-12)
+        out["eigsh_standard_s"] = min(_timed(lambda: solve_modal(*args, lu)) for _ in range(3))
+        plain = _SolveOnly(lu)
+        out["eigsh_generalized_s"] = min(
+            _timed(lambda: solve_modal(*args, plain)) for _ in range(3)
+        )  # fmt: skip
+        f = -model.influence[:, 2]
+        out["static_direct_s"] = min(
+            _timed(lambda: solve_static(model.K, f, "auto", lu)) for _ in range(3)
+        )  # fmt: skip
+        t = time.perf_counter()
+        shifted, _ = factor_shifted(model.K, model.M, default_shift(model.K, model.M))
+        out["factor_shifted_s"] = time.perf_counter() - t  # with its Woodbury set-up
+        out["static_cg_s"] = min(
+            _timed(lambda: solve_static_shifted(model.K, f, shifted)) for _ in range(3)
+        )  # fmt: skip
+        out["factor_s0_s"] = min(
+            _timed(lambda: factor_shifted(model.K, model.M, None)) for _ in range(1)
+        )  # fmt: skip
     return out
 
 
@@ -598,7 +687,8 @@ def floor_rows(fl: dict[str, Any], stages: dict[str, float], out_bytes: float) -
          fl["eigsh_s"], fl["eigsh_solves"] * solve_bytes / bw,
          f"{fl['eigsh_solves']} solves x {solve_bytes / 1e6:.0f} MB of factor read "
          f"(one solve measured {fl['one_solve_s'] * 1e3:.0f} ms)"),
-        ("static solve (CG on the shifted factor)", stages.get("static solve", float("nan")),
+        ("static solve (on K's factor)" if fl.get("sigma", 1.0) == 0.0 else
+         "static solve (CG on the shifted factor)", stages.get("static solve", float("nan")),
          fl["static_s"], fl["static_solves"] * (solve_bytes + 12 * fl["nnz_K"]) / bw,
          f"{fl['static_solves']} solves + K products"),
         ("harmonic sweep, closed forms",
@@ -907,6 +997,21 @@ def report_whole_run(mesh: str, runs: dict[str, list[dict]], fl: dict[str, Any])
         f"| T^T K T, T^T M T as principal submatrices (index selection, fem/constraints.py) "
         f"| {a:.3f} | {b:.3f} | {b - a:+.3f} s |"
     )
+    rows = (
+        ("principal submatrices by one numba pass, not scipy's row then column selection "
+         "(session 5)", "submatrix_numba_s", "submatrix_scipy_s"),
+        ("eigen solve in ARPACK's standard mode on L^-1 M L^-T, not the generalized "
+         "shift-invert mode (21 instead of 61 M products; session 5)", "eigsh_standard_s",
+         "eigsh_generalized_s"),
+        ("static solve: one solve on K's factor, not CG on the factor of K - sigma M "
+         "(session 5)", "static_direct_s", "static_cg_s"),
+        ("factor K itself (sigma = 0), not K - sigma M plus a Woodbury set-up (session 5)",
+         "factor_s0_s", "factor_shifted_s"),
+    )  # fmt: skip
+    for label, on, off in rows:
+        if on in fl and off in fl:
+            a, b = fl[on], fl[off]
+            print(f"| {label} | {a:.3f} | {b:.3f} | {b - a:+.3f} s |")
     sys.stdout.flush()
 
 

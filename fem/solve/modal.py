@@ -99,6 +99,28 @@ def factor_shifted(
     )
 
 
+def _symmetric_shift_invert(
+    M, sigma: float, n_modes: int, halves, tol: float, ncv: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n_modes`` eigenpairs nearest above ``sigma`` from the Cholesky factor of
+    K - sigma M = P^T L L^T P by ARPACK's standard symmetric mode on
+    C = L^-1 P M P^T L^-T (eigenvalues 1 / (lambda - sigma), eigenvectors L^T P phi).
+
+    The same Krylov space and the same number of solves as the generalized shift-invert
+    mode (each C product is a forward and a backward substitution, i.e. one solve, and one
+    M product), but ARPACK needs no M products of its own for the M-inner products: 21
+    instead of 61 M products for six modes (0.5 s at 0.5 mm; ``benchmarks/peers.py
+    --whole-run``)."""
+    lower, upper = halves
+    n = M.shape[0]
+    op = spla.LinearOperator((n, n), matvec=lambda y: lower(M @ upper(y)), dtype=float)
+    theta, Y = spla.eigsh(
+        op, k=n_modes, which="LA", tol=tol, ncv=ncv,
+        v0=np.random.default_rng(0).standard_normal(n),
+    )  # fmt: skip
+    return sigma + 1.0 / theta, upper(Y)
+
+
 def solve_modal(
     K: sp.spmatrix,
     M: sp.spmatrix,
@@ -131,17 +153,22 @@ def solve_modal(
         factorization, sigma = factor_shifted(K, M, shift, backend)
     else:
         sigma = float(shift)
+    halves = getattr(factorization, "cholesky_halves", None)
+    ncv = min(n - 1, ncv or max(2 * n_modes + 1, 20))  # 21 solves for 6 modes
     if n <= DENSE_LIMIT:
         vals, vecs = _dense_modes(K, M, sigma, n_modes)
     else:
-        op = spla.LinearOperator((n, n), matvec=factorization.solve, dtype=float)
         try:
             with single_threaded_blas():
-                vals, vecs = spla.eigsh(
-                    K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
-                    ncv=min(n - 1, ncv or max(2 * n_modes + 1, 20)),  # 21 solves, 6 modes
-                    v0=np.random.default_rng(0).standard_normal(n) if start is None else start,
-                )  # fmt: skip
+                if halves is not None and start is None:
+                    vals, vecs = _symmetric_shift_invert(M, sigma, n_modes, halves, tol, ncv)
+                else:
+                    op = spla.LinearOperator((n, n), matvec=factorization.solve, dtype=float)
+                    v0 = np.random.default_rng(0).standard_normal(n) if start is None else start
+                    vals, vecs = spla.eigsh(
+                        K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
+                        ncv=ncv, v0=v0,
+                    )  # fmt: skip
         except spla.ArpackNoConvergence as exc:
             raise SolverError(
                 f"the eigen solver did not converge ({len(exc.eigenvalues)} of {n_modes} "

@@ -231,10 +231,25 @@ class PardisoFactorization:
                 raise MemoryError(f"PARDISO: {msg}")
             raise SolverError(f"the sparse solver PARDISO failed (error {err.value}: {msg}).")
 
+    @property
+    def cholesky_halves(
+        self,
+    ) -> tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray], np.ndarray]] | None:
+        """For an SPD matrix (Cholesky, A = P^T L L^T P): the two halves of a solve,
+        ``lower(b) = L^-1 P b`` (PARDISO phase 331) and ``upper(y) = P^T L^-T y`` (phase
+        333), ``solve(b) = upper(lower(b))``; None for the other kinds."""
+        if self.mtype != 2:
+            return None
+        return (lambda b: self._substitute(331, b)), (lambda y: self._substitute(333, y))
+
     def solve(self, b: np.ndarray) -> np.ndarray:
+        return self._substitute(33, b)
+
+    def _substitute(self, phase: int, b: np.ndarray) -> np.ndarray:
+        """Phase 33 (solve), 331 (forward) or 333 (backward substitution) on ``b``."""
         b = np.asarray(b)
         if np.iscomplexobj(b) and self.dtype == np.float64:
-            return self.solve(b.real) + 1j * self.solve(b.imag)
+            return self._substitute(phase, b.real) + 1j * self._substitute(phase, b.imag)
         shape = b.shape
         if shape[0] != self.n:
             raise ValueError(f"right-hand side has {shape[0]} rows, the matrix {self.n}.")
@@ -250,7 +265,7 @@ class PardisoFactorization:
             previous = lib.MKL_Set_Num_Threads_Local(1)
             self._reusable = False  # a changed thread count: see refactor
         try:
-            self._call(33, bb, x, nrhs)
+            self._call(phase, bb, x, nrhs)
         finally:
             if previous is not None:
                 lib.MKL_Set_Num_Threads_Local(previous)
