@@ -105,7 +105,10 @@ def write_vtu(
         [(mesh.cell_type, mesh.cells)],
         point_data={k: np.ascontiguousarray(v, dtype=float) for k, v in point_data.items()},
     )
-    meshio.write(Path(path), m, file_format="vtu")
+    # binary, uncompressed: zlib (meshio's default) took 1.1 s for the 0.5 mm L-35's
+    # harmonic.vtu against 0.1 s, to make the file 26 % smaller (point data of floats
+    # compresses poorly): benchmarks/README.md "Session 5"
+    meshio.write(Path(path), m, file_format="vtu", compression=None)
     described = {k: (units or {}).get(k) or unit_of(k) for k in point_data}
     arrays = {k: np.asarray(v, float).ravel() for k, v in (field_data or {}).items()}
     for name, values in arrays.items():
