@@ -44,15 +44,29 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from fem.errors import CaseError
-    from fem.io.staging import staged_directory, writing
-    from fem.study import load_study, run_dask, run_serial, write_study
 
     t0 = time.perf_counter()
-    study = load_study(args.study)
     if args.serial and args.scheduler:
         raise CaseError("--scheduler", "cannot be combined with --serial; drop one of them.")
     if args.workers is not None and args.workers < 1:
         raise CaseError("--workers", f"must be at least 1, got {args.workers}.")
+    cluster = None
+    if not args.serial and not args.scheduler:
+        from fem.study.runners import LocalStart
+
+        cluster = LocalStart(args.workers)  # its workers start while the study loads
+    try:
+        return _study(args, t0, cluster)
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _study(args, t0: float, cluster) -> int:
+    from fem.io.staging import staged_directory, writing
+    from fem.study import load_study, run_dask, run_serial, write_study
+
+    study = load_study(args.study)
     out = args.out or study.output or Path("results") / study.name
     where = (
         "serially" if args.serial else f"on {args.scheduler}" if args.scheduler else
@@ -76,11 +90,15 @@ def run(args) -> int:
                 if args.serial:
                     rows = run_serial(study, progress=progress, on_row=on_row)
                 else:
-                    rows = run_dask(study, args.scheduler, args.workers, progress, on_row=on_row)
+                    client = cluster.client() if cluster is not None else None
+                    rows = run_dask(study, args.scheduler, args.workers, progress,
+                                    client=client, on_row=on_row)  # fmt: skip
             except BaseException:  # Ctrl-C, SIGTERM, a lost scheduler: keep what is done
                 sink.flush()
                 echo(f"  the designs finished so far are in {partial} (one JSON row a line)")
                 raise
+        if cluster is not None:
+            cluster.close(wait=False)  # the workers exit while the files are written
         elapsed = time.perf_counter() - t0
         with writing(out):
             write_study(stage, study, rows, elapsed)

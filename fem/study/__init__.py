@@ -36,33 +36,30 @@ value, solver error, a crashed worker) gets its message in the ``error`` column;
 other designs still run.
 """
 
-from fem.study.constants import CRITERION, FE_METHODS, METHODS, SOLID_METHODS
-from fem.study.evaluation import (
-    evaluate_keys,
-    fe_columns,
-    formula_columns,
-    inputs_of,
-    paper_columns,
-    run_design,
-)
-from fem.study.outputs import (
-    columns_of,
-    plot_f1,
-    plot_tradeoff,
-    study_markdown,
-    write_study,
-    write_study_csv,
-)
-from fem.study.placeholders import case_with, design_overrides
-from fem.study.runners import Progress, Task, local_cluster, run_dask, run_serial, tasks_of
-from fem.study.schema import STUDY_KEYS, Design, Study, load_study, parse_study
+import importlib
 
-__all__ = [
-    "CRITERION", "FE_METHODS", "METHODS", "SOLID_METHODS", "STUDY_KEYS", "Design", "Progress",
-    "Study", "Task", "case_with", "columns_of", "design_overrides", "evaluate_keys",
-    "fe_columns", "formula_columns",
-    "inputs_of", "load_study", "local_cluster", "paper_columns", "parse_study", "plot_f1",
-    "plot_tradeoff",
-    "run_dask", "run_design", "run_serial", "study_markdown", "tasks_of", "write_study",
-    "write_study_csv",
-]  # fmt: skip
+#: the public names and the module each lives in; imported on first use (PEP 562), so
+#: ``jerkfem study`` starts its workers before this process imports the evaluation's
+#: numerical stack (scipy, the element code), which only the workers need
+_MODULES = {
+    "constants": "CRITERION FE_METHODS METHODS SOLID_METHODS",
+    "evaluation": "evaluate_keys fe_columns formula_columns inputs_of paper_columns run_design",
+    "outputs": "columns_of plot_f1 plot_tradeoff study_markdown write_study write_study_csv",
+    "placeholders": "case_with design_overrides",
+    "runners": "LocalStart Progress Task local_cluster run_dask run_serial tasks_of",
+    "schema": "STUDY_KEYS Design Study load_study parse_study",
+}
+_WHERE = {name: module for module, names in _MODULES.items() for name in names.split()}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    if name not in _WHERE:
+        raise AttributeError(f"module 'fem.study' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"fem.study.{_WHERE[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_WHERE])

@@ -1,4 +1,9 @@
-"""Running the designs: serially in this process, or as Dask tasks on a cluster."""
+"""Running the designs: serially in this process, or as Dask tasks on a cluster.
+
+Only the workers evaluate designs, so this module imports the evaluation (scipy, the
+element code, numba) where a design runs, not at import: ``jerkfem study`` starts its
+local cluster (:class:`LocalStart`) before it reads the study, and the workers spawn and
+warm up while this process loads the case."""
 
 from __future__ import annotations
 
@@ -8,14 +13,29 @@ import os
 import sys
 import time
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fem.errors import CaseError, JerkfemError
-from fem.study.evaluation import _message, run_design
-from fem.study.placeholders import design_overrides
-from fem.study.schema import Design, Study
+
+if TYPE_CHECKING:
+    from fem.study.schema import Design, Study
+
+
+def _message(exc: BaseException) -> str:
+    from fem.study.evaluation import _message
+
+    return _message(exc)
+
+
+def _design(base: Any, overrides: Sequence[str], methods: Sequence[str]) -> dict[str, Any]:
+    """:func:`fem.study.evaluation.run_design`, imported where the design runs (a Dask
+    task refers to this function, so the client need not import the evaluation)."""
+    from fem.study.evaluation import run_design
+
+    return run_design(base, overrides, methods)
 
 
 @dataclass(frozen=True)
@@ -27,6 +47,8 @@ class Task:
 
 def tasks_of(study: Study) -> list[Task]:
     """Resolved overrides per design (a placeholder error fails only that design)."""
+    from fem.study.placeholders import design_overrides
+
     out = []
     for d in study.designs:
         try:
@@ -103,7 +125,7 @@ def run_serial(study: Study, progress: bool = False, on_row: RowSink | None = No
         for t in tasks:
             res = None
             if t.overrides is not None:
-                res = run_design(study.base_raw, t.overrides, study.methods)
+                res = _design(study.base_raw, t.overrides, study.methods)
             rows.append(_row(study, t, res))
             if on_row is not None:
                 on_row(rows[-1])
@@ -111,16 +133,35 @@ def run_serial(study: Study, progress: bool = False, on_row: RowSink | None = No
     return rows
 
 
-def local_cluster(n_workers: int | None = None):
-    """A LocalCluster of single-threaded worker processes (default: one per core)."""
+#: Dask settings of the study's local cluster (each measured in benchmarks/study.py):
+#: the nanny's default ``MALLOC_TRIM_THRESHOLD_=65536`` pins glibc's mmap threshold at
+#: 128 KiB, so every large array a design allocates is a fresh mmap whose pages fault in
+#: (3x the page faults and sys time of one process, and user time with them); unset, the
+#: workers keep glibc's dynamic threshold and reuse their heap from design to design.
+#: The workers' statistical profiler (a thread sampling every 10 ms) is off: nobody
+#: reads it without a dashboard.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+}
+
+#: the workers' environment: one thread each (the designs are the parallelism; MKL's
+#: PARDISO reuses a symbolic factorization only in a process that stays on one thread)
+WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+              "MKL_NUM_THREADS": "1"}  # fmt: skip
+
+
+def local_cluster(n_workers: int | None = None, config: dict | None = None):
+    """A LocalCluster of single-threaded worker processes (default: one per core) with
+    :data:`LOCAL_CLUSTER_CONFIG` (``config`` replaces it: the benchmark's "without")."""
+    import dask
     from dask.distributed import LocalCluster
 
-    return LocalCluster(
-        n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-        dashboard_address=None, silence_logs=logging.ERROR,
-        env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-             "MKL_NUM_THREADS": "1"},
-    )  # fmt: skip
+    with dask.config.set(LOCAL_CLUSTER_CONFIG if config is None else config):
+        return LocalCluster(
+            n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+            dashboard_address=None, silence_logs=logging.ERROR, env=WORKER_ENV,
+        )  # fmt: skip
 
 
 def _warm_up() -> None:
@@ -128,6 +169,52 @@ def _warm_up() -> None:
     kernels load from their cache on a worker's first design, then stay)."""
     import fem.builders  # noqa: F401 - the builders import the element kernels
     import fem.study.lean  # noqa: F401
+
+
+class LocalStart:
+    """A local cluster (:func:`local_cluster`) started in a background thread: its
+    workers spawn, import Dask and jerkfem (:func:`_warm_up`) while this process goes on
+    (``jerkfem study`` loads the study meanwhile). :meth:`client` waits for it;
+    :meth:`close` shuts it down, ``wait=False`` in the background (the command writes
+    its files while the workers exit)."""
+
+    def __init__(self, n_workers: int | None = None, config: dict | None = None):
+        self._thread = ThreadPoolExecutor(1, thread_name_prefix="jerkfem-local-cluster")
+        self._started = self._thread.submit(self._start, n_workers, config)
+        self._closed = None
+
+    @staticmethod
+    def _start(n_workers: int | None, config: dict | None):
+        from dask.distributed import Client
+
+        cluster = local_cluster(n_workers, config)
+        try:
+            client = Client(cluster)
+            client.run(_warm_up)
+        except BaseException:
+            cluster.close()
+            raise
+        return cluster, client
+
+    def client(self):
+        """The cluster's client, once its workers are up (re-raises a failed start)."""
+        return self._started.result()[1]
+
+    def _close(self) -> None:
+        try:
+            cluster, client = self._started.result()
+        except BaseException:  # noqa: BLE001 - a failed start has nothing to close
+            return
+        client.close()
+        cluster.close()
+
+    def close(self, wait: bool = True) -> None:
+        """Shut the cluster down (after its start, if that is still under way)."""
+        if self._closed is None:
+            self._closed = self._thread.submit(self._close)  # after _start: one thread
+            self._thread.shutdown(wait=False)
+        if wait:
+            self._closed.result()
 
 
 def run_dask(
@@ -164,7 +251,7 @@ def run_dask(
         todo = [t for t in tasks if t.overrides is not None]
         token = uuid.uuid4().hex[:8]
         futures = client.map(
-            run_design, [study.base_raw] * len(todo), [list(t.overrides) for t in todo],
+            _design, [study.base_raw] * len(todo), [list(t.overrides) for t in todo],
             [list(study.methods)] * len(todo),
             key=[f"jerkfem-design-{t.design.index}-{token}" for t in todo], pure=False,
         )  # fmt: skip
