@@ -23,6 +23,16 @@ may be loaded: read the ratios):
    11 once; needs ``MKL_NUM_THREADS=1``, which this script sets, as the workers have);
    warm workers (imports and numba kernels once) against a fresh process per design;
    Dask workers against one process.
+4. One row per change to the cold command's overhead (the local cluster and the
+   client), each without and with, alternately: the nanny's ``MALLOC_TRIM_THRESHOLD_``
+   unset and the workers' profiler off (s per design on a warm cluster, with the
+   workers' CPU seconds and page faults per design); the cluster started before the
+   study loads and the client without the evaluation's imports, and the files written
+   while the workers exit (a fresh process doing the command's steps, s in all).
+
+``--before DIR --rounds N`` runs ``jerkfem study cases/table1.yaml`` of the source tree
+DIR (e.g. ``git worktree add DIR main``) and of this one alternately, N times each, and
+prints the medians.
 """
 
 from __future__ import annotations
@@ -170,6 +180,84 @@ def _cli_study(workers: int, mesh_size: str, source: Path = REPO) -> float:
         return time.perf_counter() - t0
 
 
+def _usage() -> tuple[float, int]:
+    """CPU seconds (user + sys) and minor page faults of this process so far."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime, r.ru_minflt
+
+
+def _on_cluster(workers: int, config: dict, study, warm_study) -> tuple[float, float, float]:
+    """(wall s, workers' CPU s, workers' page faults) per design of ``study`` on a new
+    local cluster with the Dask ``config``, after ``warm_study`` warmed its workers."""
+    from dask.distributed import Client
+
+    from fem.study import local_cluster, run_dask
+
+    environ = dict(os.environ)  # a nanny writes its pre-spawn-environ into it
+    cluster = local_cluster(workers, config)
+    client = Client(cluster)
+    try:
+        run_dask(warm_study, client=client)
+        before = client.run(_usage)
+        t0 = time.perf_counter()
+        run_dask(study, client=client)
+        wall = time.perf_counter() - t0
+        after = client.run(_usage)
+    finally:
+        client.close()
+        cluster.close()
+        os.environ.clear()
+        os.environ.update(environ)
+    n = len(study.designs)
+    cpu = sum(after[w][0] - before[w][0] for w in after) / n
+    faults = sum(after[w][1] - before[w][1] for w in after) / n
+    return wall / n, cpu, faults
+
+
+COLD_STEPS = """
+import pathlib, sys, time
+t0 = time.perf_counter()
+early, behind = {early}, {behind}
+from fem.study.runners import LocalStart
+if not early:
+    import fem.study.evaluation  # what the client imported before LocalStart
+from fem.study import load_study, run_dask, write_study
+cluster = LocalStart({workers}) if early else None
+study = load_study({study!r})
+cluster = cluster or LocalStart({workers})
+rows = run_dask(study, client=cluster.client())
+cluster.close(wait=not behind)
+write_study(pathlib.Path({out!r}), study, rows)
+cluster.close()
+"""
+
+
+def _cold_steps(workers: int, early: bool, behind: bool) -> float:
+    """Wall time of a fresh process doing ``jerkfem study cases/table1.yaml``'s steps
+    (start the cluster, load the study, run it, close, write the files), with the
+    cluster started before the study loads or after (``early``), and the files
+    written while the cluster closes or after (``behind``)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        code = COLD_STEPS.format(early=early, behind=behind, workers=workers,
+                                 study=str(REPO / "cases" / "table1.yaml"), out=tmp)  # fmt: skip
+        env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND="Agg")
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+
+def ab(without, with_, rounds: int = 2) -> tuple[float, float]:
+    """The smallest of ``rounds`` alternating calls of each (without, with, without,
+    with, ...): a load change on the machine hits both sides."""
+    a, b = [], []
+    for _ in range(rounds):
+        a.append(without())
+        b.append(with_())
+    return min(a), min(b)
+
+
 def _row(name: str, without: float, with_: float, note: str = "") -> str:
     return f"{name:<52} {without:>9.3f} {with_:>9.3f} {without / with_:>7.2f}x  {note}"
 
@@ -186,6 +274,8 @@ def main(argv=None) -> int:
         help="a source tree of jerkfem before this work (git archive 4d884e0 | tar -x -C "
         "DIR): its `jerkfem study cases/table1.yaml` runs side by side",
     )  # fmt: skip
+    ap.add_argument("--rounds", type=int, default=5, help="alternating runs with --before")
+    ap.add_argument("--parts", default="1234", help="which parts to run (default 1234)")
     args = ap.parse_args(argv)
     from dask.distributed import Client
 
@@ -196,130 +286,177 @@ def main(argv=None) -> int:
     print(f"# jerkfem design studies: {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}, "
           f"{args.workers} workers, hex20 mesh.size {args.mesh_size}", flush=True)  # fmt: skip
 
-    # 1. the command as a user runs it, and the same designs on a warm cluster
-    cli = _cli_study(args.workers, args.mesh_size)
     n_t1 = len(load_study(REPO / "cases" / "table1.yaml").designs)
-    print(f"jerkfem study cases/table1.yaml (fresh process, {n_t1} designs x beam+hex20+"
-          f"formulas): {cli:.1f} s, {60 * n_t1 / cli:.0f} designs per minute",
-          flush=True)  # fmt: skip
     table1 = load_study(REPO / "cases" / "table1.yaml")
     raw = {"name": "bench", "base": str(table1.base_path), "methods": list(table1.methods),
            "designs": [d.settings for d in table1.designs[: args.designs]],
            "overrides": {**table1.common, "mesh.size": args.mesh_size}}  # fmt: skip
     study = parse_study(raw)
-    cluster = local_cluster(args.workers)
-    client = Client(cluster)
-    try:
-        run_dask(study, client=client)  # warm: imports, kernels, a first design each
-        t0 = time.perf_counter()
-        run_dask(study, client=client)
-        warm = time.perf_counter() - t0
-    finally:
-        client.close()
-        cluster.close()
+
     n = len(study.designs)
-    print(f"the same {n} designs on a warm cluster: {warm:.1f} s, {60 * n / warm:.0f} designs "
-          "per minute", flush=True)  # fmt: skip
-    results["cli_s"], results["warm_cluster_s"], results["designs"] = cli, warm, n
-    if args.before is not None:
-        _cli_study(args.workers, "2.5 mm", args.before)  # its numba kernels compile once
-        before = _cli_study(args.workers, args.mesh_size, args.before)
-        cli_again = _cli_study(args.workers, args.mesh_size)
-        print(f"before this work (--before {args.before}): {before:.1f} s, "
-              f"{60 * n_t1 / before:.0f} designs per minute; this tree again {cli_again:.1f} "
-              f"s: {before / cli_again:.2f}x", flush=True)  # fmt: skip
-        results["before_cli_s"], results["cli_again_s"] = before, cli_again
+    if "1" in args.parts:
+        # 1. the command as a user runs it, and the same designs on a warm cluster
+        cli = _cli_study(args.workers, args.mesh_size)
+        print(f"jerkfem study cases/table1.yaml (fresh process, {n_t1} designs x beam+hex20+"
+              f"formulas): {cli:.1f} s, {60 * n_t1 / cli:.0f} designs per minute",
+              flush=True)  # fmt: skip
 
-    # 2. per design against CalculiX
+        cluster = local_cluster(args.workers)
+        client = Client(cluster)
+        try:
+            run_dask(study, client=client)  # warm: imports, kernels, a first design each
+            t0 = time.perf_counter()
+            run_dask(study, client=client)
+            warm = time.perf_counter() - t0
+        finally:
+            client.close()
+            cluster.close()
+        print(f"the same {n} designs on a warm cluster: {warm:.1f} s, {60 * n / warm:.0f} designs "
+              "per minute", flush=True)  # fmt: skip
+        results["cli_s"], results["warm_cluster_s"], results["designs"] = cli, warm, n
+        if args.before is not None:
+            import statistics
+
+            _cli_study(args.workers, "2.5 mm", args.before)  # its numba kernels compile once
+            befores, nows = [], []
+            for _ in range(args.rounds):
+                befores.append(_cli_study(args.workers, args.mesh_size, args.before))
+                nows.append(_cli_study(args.workers, args.mesh_size))
+            before, cli_again = statistics.median(befores), statistics.median(nows)
+            print(f"before this work (--before {args.before}), median of {args.rounds} "
+                  f"alternating runs: {before:.1f} s, {60 * n_t1 / before:.0f} designs per "
+                  f"minute; this tree {cli_again:.1f} s, {60 * n_t1 / cli_again:.0f} per minute: "
+                  f"{before / cli_again:.2f}x (before {', '.join(f'{t:.1f}' for t in befores)}; "
+                  f"this {', '.join(f'{t:.1f}' for t in nows)})", flush=True)  # fmt: skip
+            results.update(before_cli_s=before, cli_again_s=cli_again, before_runs_s=befores,
+                           cli_runs_s=nows)  # fmt: skip
+
     cases = _cases(args.designs, args.mesh_size)
-    _lean(cases[0])  # warm
-    lean_s = _per_design(_lean, cases)
-    print(f"\nper hex20 design (f1, band S_j, max jerk), warm, one process: {lean_s:.3f} s")
-    if shutil.which("ccx"):
-        sub = cases[: args.ccx_designs]
-        mine = _per_design(_lean, sub)
-        for steps in ("freq1", "freq1+static"):
-            runs = [_ccx(c, steps) for c in sub]
-            ok = [r for r in runs if "wall_s" in r]
-            ccx_s = sum(r["wall_s"] for r in ok) / max(len(ok), 1)
-            f1_ours = [_lean(c)["modal.frequencies_hz[0]"] for c in sub[: len(ok)]]
-            worst = max(abs(r["f1_hz"] / f - 1) for r, f in zip(ok, f1_ours, strict=False))
-            print(f"CalculiX *{steps.upper()} per design ({len(ok)} designs, 1 thread): "
-                  f"{ccx_s:.3f} s against jerkfem {mine:.3f} s: {ccx_s / mine:.1f}x; f1 "
-                  f"agrees to {worst:.1e}", flush=True)  # fmt: skip
-            results[f"ccx_{steps}_s"] = ccx_s
-        results["jerkfem_ccx_subset_s"] = mine
-    else:
-        print("ccx not found (apt install calculix-ccx): no CalculiX rows")
+    if "2" in args.parts:
+        # 2. per design against CalculiX
+        _lean(cases[0])  # warm
+        lean_s = _per_design(_lean, cases)
+        print(f"\nper hex20 design (f1, band S_j, max jerk), warm, one process: {lean_s:.3f} s")
+        if shutil.which("ccx"):
+            sub = cases[: args.ccx_designs]
+            mine = _per_design(_lean, sub)
+            for steps in ("freq1", "freq1+static"):
+                runs = [_ccx(c, steps) for c in sub]
+                ok = [r for r in runs if "wall_s" in r]
+                ccx_s = sum(r["wall_s"] for r in ok) / max(len(ok), 1)
+                f1_ours = [_lean(c)["modal.frequencies_hz[0]"] for c in sub[: len(ok)]]
+                worst = max(abs(r["f1_hz"] / f - 1) for r, f in zip(ok, f1_ours, strict=False))
+                print(f"CalculiX *{steps.upper()} per design ({len(ok)} designs, 1 thread): "
+                      f"{ccx_s:.3f} s against jerkfem {mine:.3f} s: {ccx_s / mine:.1f}x; f1 "
+                      f"agrees to {worst:.1e}", flush=True)  # fmt: skip
+                results[f"ccx_{steps}_s"] = ccx_s
+            results["jerkfem_ccx_subset_s"] = mine
+        else:
+            print("ccx not found (apt install calculix-ccx): no CalculiX rows")
 
-    # 3. one row per optimisation: seconds per hex20 design without / with it, measured
-    # alternately (without, with, without, with; the smaller of each) so that a load
-    # change on the machine hits both sides
-    from fem.solve.linalg import STATS
-    from fem.study import run_serial, tasks_of
+    if "3" in args.parts:
+        # 3. one row per optimisation: seconds per hex20 design without / with it, measured
+        # alternately (without, with, without, with; the smaller of each) so that a load
+        # change on the machine hits both sides
+        from fem.solve.linalg import STATS
+        from fem.study import run_serial, tasks_of
 
-    print(f"\n{'optimisation (s per hex20 design)':<52} {'without':>9} {'with':>9} {'gain':>8}")
-    k = min(args.designs, 6)
+        print(f"\n{'optimisation (s per hex20 design)':<52} {'without':>9} {'with':>9} {'gain':>8}")
+        k = min(args.designs, 6)
 
-    def ab(without, with_, rounds: int = 2) -> tuple[float, float]:
-        a, b = [], []
-        for _ in range(rounds):
-            a.append(without())
-            b.append(with_())
-        return min(a), min(b)
-
-    def lean_on(cs, **switches):
-        def run() -> float:
-            saved = {name: getattr(WARM, name) for name in switches}
-            for name, value in switches.items():
-                setattr(WARM, name, value)
-            WARM.factors.clear()
-            try:
-                return _per_design(_lean, cs)
-            finally:
-                for name, value in saved.items():
-                    setattr(WARM, name, value)
-
-        return run
-
-    whole, lean = ab(lambda: _per_design(_whole, cases[:k]), lean_on(cases[:k]))
-    print(_row("columns only: 1 mode, no sweep (vs whole pipeline)", whole, lean), flush=True)
-    random_start, lean2 = ab(lean_on(cases[:k], static_start=False), lean_on(cases[:k]))
-    print(_row("Lanczos from the static deflection, 3 vectors", random_start, lean2), flush=True)
-    same = _sweep_cases(8, args.mesh_size)  # two strips x four masses
-    before_reuse = STATS.counts.get("pardiso numeric only", 0)
-    fresh, reused = ab(lean_on(same, reuse_symbolic=False), lean_on(same))
-    hits = STATS.counts.get("pardiso numeric only", 0) - before_reuse
-    print(_row("symbolic factorization reused (same topology)", fresh, reused,
-               f"(sweep-1000 designs 1-8, 2 strips x 4 masses: {hits} numeric-only "
-               "factorizations)"), flush=True)  # fmt: skip
-    overrides = list(tasks_of(table1)[0].overrides) + ["mesh.element=hex20",
-                                                      f"mesh.size={args.mesh_size}"]  # fmt: skip
-    cold, warm1 = ab(lambda: _cold_design(overrides), lean_on(cases[:1]))
-    print(_row("warm worker (imports, kernels once) vs a process each", cold, warm1), flush=True)
-    cluster = local_cluster(args.workers)
-    client = Client(cluster)
-    try:
-        run_dask(study, client=client)
-
-        def timed(fn):
+        def lean_on(cs, **switches):
             def run() -> float:
-                t0 = time.perf_counter()
-                fn()
-                return (time.perf_counter() - t0) / n
+                saved = {name: getattr(WARM, name) for name in switches}
+                for name, value in switches.items():
+                    setattr(WARM, name, value)
+                WARM.factors.clear()
+                try:
+                    return _per_design(_lean, cs)
+                finally:
+                    for name, value in saved.items():
+                        setattr(WARM, name, value)
 
             return run
 
-        serial_s, dask_s = ab(timed(lambda: run_serial(study)),
-                              timed(lambda: run_dask(study, client=client)))  # fmt: skip
-    finally:
-        client.close()
-        cluster.close()
-    print(_row(f"{args.workers} Dask workers vs one process ({n} designs, beam+hex20+formulas)",
-               serial_s, dask_s), flush=True)  # fmt: skip
-    results.update(whole_s=whole, lean_s=lean, random_start_s=random_start, no_reuse_s=fresh,
-                   reuse_s=reused, reuse_hits=hits, cold_s=cold, serial_s=serial_s,
-                   dask_s=dask_s, load_avg_end=os.getloadavg()[0])  # fmt: skip
+        whole, lean = ab(lambda: _per_design(_whole, cases[:k]), lean_on(cases[:k]))
+        print(_row("columns only: 1 mode, no sweep (vs whole pipeline)", whole, lean), flush=True)
+        random_start, lean2 = ab(lean_on(cases[:k], static_start=False), lean_on(cases[:k]))
+        print(
+            _row("Lanczos from the static deflection, 3 vectors", random_start, lean2), flush=True
+        )
+        same = _sweep_cases(8, args.mesh_size)  # two strips x four masses
+        before_reuse = STATS.counts.get("pardiso numeric only", 0)
+        fresh, reused = ab(lean_on(same, reuse_symbolic=False), lean_on(same))
+        hits = STATS.counts.get("pardiso numeric only", 0) - before_reuse
+        print(_row("symbolic factorization reused (same topology)", fresh, reused,
+                   f"(sweep-1000 designs 1-8, 2 strips x 4 masses: {hits} numeric-only "
+                   "factorizations)"), flush=True)  # fmt: skip
+        extra = ["mesh.element=hex20", f"mesh.size={args.mesh_size}"]
+        overrides = list(tasks_of(table1)[0].overrides) + extra
+        cold, warm1 = ab(lambda: _cold_design(overrides), lean_on(cases[:1]))
+        print(
+            _row("warm worker (imports, kernels once) vs a process each", cold, warm1), flush=True
+        )
+        cluster = local_cluster(args.workers)
+        client = Client(cluster)
+        try:
+            run_dask(study, client=client)
+
+            def timed(fn):
+                def run() -> float:
+                    t0 = time.perf_counter()
+                    fn()
+                    return (time.perf_counter() - t0) / n
+
+                return run
+
+            serial_s, dask_s = ab(timed(lambda: run_serial(study)),
+                                  timed(lambda: run_dask(study, client=client)))  # fmt: skip
+        finally:
+            client.close()
+            cluster.close()
+        print(_row(f"{args.workers} Dask workers vs one process ({n} designs, beam+hex20+formulas)",
+                   serial_s, dask_s), flush=True)  # fmt: skip
+
+        results.update(whole_s=whole, lean_s=lean, random_start_s=random_start,
+                       no_reuse_s=fresh, reuse_s=reused, reuse_hits=hits, cold_s=cold,
+                       serial_s=serial_s, dask_s=dask_s)  # fmt: skip
+    if "4" in args.parts:
+        # 4. the cold command's overhead: the local cluster's settings (a new cluster each,
+        # warmed by two designs, then the designs timed), the client's order of steps
+        from fem.study.runners import LOCAL_CLUSTER_CONFIG
+
+        print(f"\n{'the cold command (s per design on a warm cluster)':<52} {'without':>9} "
+              f"{'with':>9} {'gain':>8}")  # fmt: skip
+        warm_study = parse_study({**raw, "designs": raw["designs"][:2]})
+        trim_key = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_"
+        trim = {**LOCAL_CLUSTER_CONFIG, trim_key: 65536}  # the nanny's default
+        profiled = {**LOCAL_CLUSTER_CONFIG, "distributed.worker.profile.enabled": True}
+        for name, without_config in [
+            ("nanny's MALLOC_TRIM_THRESHOLD_=65536 unset", trim),
+            ("workers' statistical profiler off", profiled),
+        ]:
+            runs: dict[str, list] = {"without": [], "with": []}
+            for _ in range(2):
+                runs["without"].append(_on_cluster(args.workers, without_config, study, warm_study))
+                runs["with"].append(
+                    _on_cluster(args.workers, LOCAL_CLUSTER_CONFIG, study, warm_study)
+                )
+            a, b = (min(runs[k]) for k in ("without", "with"))
+            print(_row(name, a[0], b[0], f"(workers' CPU {a[1]:.3f} -> {b[1]:.3f} s, page faults "
+                       f"{a[2]:.0f} -> {b[2]:.0f} per design)"), flush=True)  # fmt: skip
+            results[f"cluster {name}"] = {"without": a, "with": b}
+        print(f"{'the cold command in a fresh process (s in all)':<52}")
+        late, early = ab(lambda: _cold_steps(args.workers, False, True),
+                         lambda: _cold_steps(args.workers, True, True))  # fmt: skip
+        print(_row("cluster started first, client without evaluation", late, early,
+                   "(its workers start while the study loads)"), flush=True)  # fmt: skip
+        after_close, behind = ab(lambda: _cold_steps(args.workers, True, False),
+                                 lambda: _cold_steps(args.workers, True, True))  # fmt: skip
+        print(_row("files written while the workers exit", after_close, behind), flush=True)
+        results.update(cold_late_s=late, cold_early_s=early, cold_close_first_s=after_close,
+                       cold_close_behind_s=behind)  # fmt: skip
+    results["load_avg_end"] = os.getloadavg()[0]
     print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")

@@ -235,6 +235,67 @@ def test_cli_study_end_to_end_on_a_running_scheduler(tmp_path, cluster, capsys):
     assert not (tmp_path / "out.partial.jsonl").exists()  # removed once the study is in
 
 
+def test_local_cluster_workers_keep_glibc_malloc_and_run_no_profiler(cluster):
+    import os
+
+    import dask
+
+    _, client = cluster
+    trim = client.run(os.environ.get, "MALLOC_TRIM_THRESHOLD_")
+    assert set(trim.values()) == {os.environ.get("MALLOC_TRIM_THRESHOLD_")}  # not 65536
+    profiled = client.run(dask.config.get, "distributed.worker.profile.enabled")
+    assert set(profiled.values()) == {False}
+    assert set(client.run(os.environ.get, "MKL_NUM_THREADS").values()) == {"1"}
+
+
+def test_cli_study_on_its_own_local_cluster_equals_serial(tmp_path, capsys):
+    import threading
+
+    path = tiny_study(tmp_path)
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--workers", "1", "--no-progress"]) == 0
+    assert "on a local Dask cluster" in capsys.readouterr().err
+    with open(out / "study.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    serial = run_serial(load_study(path))
+    assert [r["label"] for r in rows] == ["1", "thick", "bad", "typo"]
+    for row, ref in zip(rows, serial, strict=True):
+        for col, value in result_columns(ref).items():
+            if isinstance(value, float):
+                assert float(row[col]) == pytest.approx(value, rel=1e-9), col  # csv: 10 digits
+    assert not [t for t in threading.enumerate() if t.name.startswith("jerkfem-local-cluster")]
+
+
+def test_cli_study_bad_file_on_a_starting_cluster_is_one_sentence(tmp_path, capsys):
+    import threading
+
+    path = tmp_path / "bad.yaml"
+    path.write_text(f"base: {L35}\n", encoding="utf-8")
+    assert main(["study", str(path), "--workers", "1"]) == 2  # the cluster was starting
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: vary: ") and "\n" not in err
+    assert not [t for t in threading.enumerate() if t.name.startswith("jerkfem-local-cluster")]
+
+
+def test_the_client_does_not_import_the_evaluation(tmp_path):
+    """``jerkfem study`` loads the study and sends its designs without the numerical
+    stack (the workers import it): the local cluster starts before, not after, it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from fem.study import load_study, run_dask, tasks_of, write_study\n"
+        f"tasks_of(load_study({str(CASES / 'table1.yaml')!r}))\n"
+        "print(sorted(m for m in ('fem.study.evaluation', 'fem.builders', 'numba', "
+        "'scipy.optimize', 'matplotlib') if m in sys.modules))\n"
+    )
+    env = {"PYTHONPATH": str(CASES.parent), "PATH": "/usr/bin:/bin"}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
 def test_cli_study_bad_file_is_one_sentence(tmp_path, capsys):
     path = tmp_path / "bad.yaml"
     path.write_text(f"base: {L35}\n", encoding="utf-8")
