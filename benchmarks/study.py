@@ -154,7 +154,13 @@ def _cold_design(case_overrides: list[str]) -> float:
     )
     env = dict(os.environ, PYTHONPATH=str(REPO))
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-c", code],
+        env=env,
+        check=True,
+        capture_output=True,
+        cwd=tempfile.gettempdir(),
+    )  # not the cwd's fem: `-c` puts it first
     return time.perf_counter() - t0
 
 
@@ -176,7 +182,7 @@ def _cli_study(workers: int, mesh_size: str, source: Path = REPO) -> float:
             (Path(tmp) / "table1.yaml").write_text(text)
             cmd[4] = f"{tmp}/table1.yaml"
         t0 = time.perf_counter()
-        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        subprocess.run(cmd, env=env, check=True, capture_output=True, cwd=tmp)
         return time.perf_counter() - t0
 
 
@@ -244,7 +250,9 @@ def _cold_steps(workers: int, early: bool, behind: bool) -> float:
                                  study=str(REPO / "cases" / "table1.yaml"), out=tmp)  # fmt: skip
         env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND="Agg")
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True)
+        subprocess.run(
+            [sys.executable, "-c", code], env=env, check=True, capture_output=True, cwd=tmp
+        )
         return time.perf_counter() - t0
 
 

@@ -24,8 +24,20 @@ WORKER_ENV = {"MKL_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THRE
               "NUMBA_NUM_THREADS": "1"}  # fmt: skip
 
 
+#: the workers' Dask settings as the README recommends (those of the local cluster,
+#: fem.study.runners.LOCAL_CLUSTER_CONFIG): glibc's own mmap threshold, no profiler
+DASK_CONFIG = """distributed:
+  nanny: {pre-spawn-environ: {MALLOC_TRIM_THRESHOLD_: null}}
+  worker: {profile: {enabled: false}}
+"""
+
+
 def _dask(*args: str, log: Path) -> subprocess.Popen:
-    env = {**os.environ, **WORKER_ENV, "PYTHONPATH": str(Path(__file__).parents[1])}
+    config = log.parent / "jerkfem-dask.yaml"
+    config.write_text(DASK_CONFIG, encoding="utf-8")
+    env = {**os.environ, **WORKER_ENV, "PYTHONPATH": str(Path(__file__).parents[1]),
+           "DASK_CONFIG": str(config)}  # fmt: skip
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
     return subprocess.Popen([sys.executable, "-m", "dask", *args], env=env,
                             stdout=log.open("w"), stderr=subprocess.STDOUT)  # fmt: skip
 
@@ -44,10 +56,14 @@ def test_study_on_a_separately_started_scheduler_and_two_workers(tmp_path, capsy
         procs.append(_dask("worker", "--scheduler-file", str(info), "--nworkers", "2",
                            "--nthreads", "1", "--no-dashboard",
                            log=tmp_path / "worker.log"))  # fmt: skip
+        import dask
         from dask.distributed import Client
 
         with Client(address, timeout="30s") as client:
             client.wait_for_workers(2, timeout=60)
+            assert set(client.run(os.environ.get, "MALLOC_TRIM_THRESHOLD_").values()) == {None}
+            profiled = client.run(dask.config.get, "distributed.worker.profile.enabled")
+            assert set(profiled.values()) == {False}
         path = tiny_study(tmp_path)
         out = tmp_path / "out"
         assert main(["study", str(path), "--out", str(out), "--scheduler", address]) == 0
