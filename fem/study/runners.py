@@ -136,7 +136,7 @@ def run_serial(study: Study, progress: bool = False, on_row: RowSink | None = No
 #: Dask settings of the study's local cluster (each measured in benchmarks/study.py):
 #: the nanny's default ``MALLOC_TRIM_THRESHOLD_=65536`` pins glibc's mmap threshold at
 #: 128 KiB, so every large array a design allocates is a fresh mmap whose pages fault in
-#: (3x the page faults and sys time of one process, and user time with them); unset, the
+#: (3x the page faults and sys time of one process); unset, the
 #: workers keep glibc's dynamic threshold and reuse their heap from design to design.
 #: The workers' statistical profiler (a thread sampling every 10 ms) is off: nobody
 #: reads it without a dashboard.
@@ -161,6 +161,9 @@ def local_cluster(n_workers: int | None = None, config: dict | None = None):
         return LocalCluster(
             n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
             dashboard_address=None, silence_logs=logging.ERROR, env=WORKER_ENV,
+            # the scheduler's HTTP routes on a free local port: no "port 8787 in use"
+            # warning when studies run side by side
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
         )  # fmt: skip
 
 
@@ -179,6 +182,10 @@ class LocalStart:
     its files while the workers exit)."""
 
     def __init__(self, n_workers: int | None = None, config: dict | None = None):
+        # Dask's own import here, not in the thread: two threads importing share the GIL,
+        # and the workers spawn as soon as the thread has Dask
+        import dask.distributed  # noqa: F401
+
         self._thread = ThreadPoolExecutor(1, thread_name_prefix="jerkfem-local-cluster")
         self._started = self._thread.submit(self._start, n_workers, config)
         self._closed = None
