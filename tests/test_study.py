@@ -432,3 +432,29 @@ def test_tradeoff_plot_words_and_feasible_window(tmp_path):
             for i, (f, s) in enumerate(points, 1)]  # fmt: skip
     plot_tradeoff(tmp_path / "t.png", study, rows)
     assert (tmp_path / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_designs_are_grouped_by_base_only_when_groups_are_large():
+    """by_base: designs that differ only in the strip's length or the point mass share a
+    base; a study runs each base's designs together only from GROUP_FROM designs per base
+    (Table 1's 3 per base keep their order)."""
+    from types import SimpleNamespace
+
+    from fem.study.runners import GROUP_FROM, Task, base_group, by_base
+
+    def task(i, width, length):
+        overrides = (
+            f"geometry.cantilever.width={width} mm",
+            f"geometry.cantilever.length={length} mm",
+            f"point_mass.position=[{length - 5} mm, 0, 0]",
+        )
+        return Task(SimpleNamespace(index=i), overrides)
+
+    assert base_group(task(0, 20, 30)) == base_group(task(1, 20, 40)) != base_group(task(2, 15, 30))
+    assert base_group(Task(SimpleNamespace(index=3), None, "bad")) == ()
+    small = [task(i, (15, 20)[i % 2], 30 + i) for i in range(6)]
+    assert by_base(small) == [small]
+    large = [task(i, (15, 20)[i % 2], 30 + i) for i in range(4 * GROUP_FROM)]
+    groups = by_base(large)
+    assert [len(g) for g in groups] == [2 * GROUP_FROM] * 2
+    assert [t.design.index for t in groups[0]] == list(range(0, 4 * GROUP_FROM, 2))

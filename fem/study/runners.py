@@ -115,22 +115,55 @@ class Progress:
 
 RowSink = Callable[[dict], None]
 
+#: override keys that leave the clamping base as it is (the strip's length, the point
+#: mass, what is computed and written); designs that differ only in these share a base
+STRIP_ONLY_KEYS = (
+    "name", "geometry.cantilever.length", "point_mass.", "harmonic.", "sensor.",
+    "calibration.", "modal.", "output.",
+)  # fmt: skip
+#: designs per base from which a study runs each base's designs one after another on
+#: one worker: a worker condenses a base at its third design in a row and gains from the
+#: fourth on (fem.solve.substructure, measured in benchmarks/study.py), so grouping
+#: smaller groups (Table 1: 3 designs per base) would only pay for condensing
+GROUP_FROM = 8
+
+
+def base_group(task: Task) -> tuple[str, ...]:
+    """The task's overrides that may change its clamping base: equal for designs of one
+    base (a scheduling hint only; whether a base is reused is decided by its matrices'
+    exact content)."""
+    if task.overrides is None:
+        return ()
+    return tuple(o for o in task.overrides if not o.partition("=")[0].startswith(STRIP_ONLY_KEYS))
+
+
+def by_base(tasks: Sequence[Task]) -> list[list[Task]]:
+    """The tasks in groups of one base (groups in the order of their first design, designs
+    in their order) when the groups are large enough to pay (:data:`GROUP_FROM`), else
+    one group of all, in their order."""
+    groups: dict[tuple[str, ...], list[Task]] = {}
+    for t in tasks:
+        groups.setdefault(base_group(t), []).append(t)
+    if not tasks or len(tasks) / len(groups) < GROUP_FROM:
+        return [list(tasks)]
+    return list(groups.values())
+
 
 def run_serial(study: Study, progress: bool = False, on_row: RowSink | None = None) -> list[dict]:
     """All designs one after the other in this process; ``on_row`` gets each row as it
     is done (partial results)."""
-    rows = []
     tasks = tasks_of(study)
+    by_index: dict[int, dict] = {}
     with Progress(len(tasks), progress, study.name) as bar:
-        for t in tasks:
+        for t in (t for group in by_base(tasks) for t in group):
             res = None
             if t.overrides is not None:
                 res = _design(study.base_raw, t.overrides, study.methods)
-            rows.append(_row(study, t, res))
+            row = by_index[t.design.index] = _row(study, t, res)
             if on_row is not None:
-                on_row(rows[-1])
-            bar.update(failed=int(bool(rows[-1].get("error"))))
-    return rows
+                on_row(row)
+            bar.update(failed=int(bool(row.get("error"))))
+    return [by_index[t.design.index] for t in tasks]
 
 
 #: Dask settings of the study's local cluster (each measured in benchmarks/study.py):
@@ -255,14 +288,23 @@ def run_dask(
     try:
         client.run(_warm_up)
         tasks = tasks_of(study)
-        todo = [t for t in tasks if t.overrides is not None]
+        groups = by_base([t for t in tasks if t.overrides is not None])
         token = uuid.uuid4().hex[:8]
-        futures = client.map(
-            _design, [study.base_raw] * len(todo), [list(t.overrides) for t in todo],
-            [list(study.methods)] * len(todo),
-            key=[f"jerkfem-design-{t.design.index}-{token}" for t in todo], pure=False,
-        )  # fmt: skip
-        task_of = {f.key: t for f, t in zip(futures, todo, strict=True)}
+        workers = list(client.scheduler_info().get("workers", {})) if len(groups) > 1 else []
+        futures, task_of = [], {}
+        for g, group in enumerate(groups):
+            # a base's designs to one worker, in order (others may still take them over)
+            where = (
+                {"workers": [workers[g % len(workers)]], "allow_other_workers": True}
+                if workers else {}
+            )  # fmt: skip
+            futures += client.map(
+                _design, [study.base_raw] * len(group), [list(t.overrides) for t in group],
+                [list(study.methods)] * len(group),
+                key=[f"jerkfem-design-{t.design.index}-{token}" for t in group], pure=False,
+                **where,
+            )  # fmt: skip
+            task_of.update({f.key: t for f, t in zip(futures[-len(group) :], group, strict=True)})
         by_index = {t.design.index: _row(study, t, None) for t in tasks if t.overrides is None}
         with Progress(len(tasks), progress, study.name) as bar:
             bar.update(len(by_index), failed=len(by_index))
