@@ -34,9 +34,9 @@ def _figure(figsize: tuple[float, float]) -> Figure:
     return fig
 
 
-def _save(fig: Figure, path: Path) -> None:
-    """Write ``fig`` as PNG cropped to its tight bounding box (into a staging directory:
-    directly).
+def _save(fig: Figure, path) -> None:
+    """Write ``fig`` as PNG cropped to its tight bounding box into ``path`` (a path in a
+    staging directory, written directly, or a binary file object).
 
     The same picture as ``savefig(bbox_inches="tight")`` (to within a pixel of offset),
     drawn once instead of twice: the figure is drawn, its tight box measured with the
@@ -47,7 +47,7 @@ def _save(fig: Figure, path: Path) -> None:
     fig.canvas.draw()
     bbox = fig.get_tightbbox(fig.canvas.get_renderer()).padded(mpl.rcParams["savefig.pad_inches"])
     image = _crop(np.asarray(fig.canvas.buffer_rgba()), bbox, fig.dpi, fig.get_facecolor())
-    mpl.image.imsave(Path(path), image, format="png", origin="upper", dpi=fig.dpi)
+    mpl.image.imsave(path, image, format="png", origin="upper", dpi=fig.dpi)
 
 
 def _crop(pixels: np.ndarray, bbox, dpi: float, background) -> np.ndarray:
@@ -163,17 +163,40 @@ def figures(directory: Path, analysis) -> list[str]:
     """Draw every figure of :data:`FIGURES` of a harmonic run into ``directory``; their
     names. The frequency axes follow ``output.frequency_axis`` (the Bode diagrams are
     log-log whatever it says)."""
-    h, case = analysis.harmonic, analysis.case
-    axis = getattr(case.output, "frequency_axis", "log")
-    band = case.sensor.band_hz
-    modal_hz = analysis.modal.frequencies_hz
-    gyro_range_deg_s = case.sensor.gyro_range * DEG
+    from fem.io.figures import figure_inputs
+
+    return draw(directory, figure_inputs(analysis))
+
+
+def draw(directory: Path, inputs) -> list[str]:
+    """:func:`figures` from what they read (:class:`fem.io.figures.FigureInputs`, as the
+    figure worker receives it)."""
+    h, band, modal_hz = inputs.harmonic, inputs.band_hz, inputs.modal_hz
+    axis = inputs.frequency_axis
     d = Path(directory)
-    levels(d / "levels.png", h, band, gyro_range_deg_s, axis)
+    levels(d / "levels.png", h, band, inputs.gyro_range_deg_s, axis)
     bode(d / "bode.png", h, modal_hz, band)
     electrical(d / "electrical.png", h, band, modal_hz, axis)
     calibration(d / "calibration.png", h.calibration)
     return list(FIGURES)
+
+
+def warm_up() -> None:
+    """Draw a small figure into memory, as the figures are drawn (log axes, mathtext, a
+    legend, the PNG writer): what a process's first figure pays for loading fonts and
+    building the mathtext parser is paid here, by the figure worker while the parent
+    solves. No state that changes a later picture is left behind."""
+    import io
+
+    fig = _figure((2.0, 1.5))
+    ax = fig.subplots()
+    ax.loglog([1.0, 300.0], [1.0, 10.0], lw=1.4, label="1 G")
+    ax.set_ylabel("$|S_a|$ (mV/G)")
+    ax.set_title("(a) warm-up", fontsize=10, loc="left")
+    ax.legend(fontsize=7.5)
+    _grid(ax)
+    _title(fig, "warm-up")
+    _save(fig, io.BytesIO())
 
 
 def _title(fig: Figure, text: str) -> None:

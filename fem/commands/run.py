@@ -36,24 +36,32 @@ def run(args) -> int:
     case = load_case(args.case, args.overrides)
     sha = case_hash(args.case, args.overrides)
     stages = {"load case": time.perf_counter() - t0}
+    from fem.io.figures import FigureDrawing
     from fem.io.renders import ModeRenderings
     from fem.io.staging import staged_directory, writing
 
     out = args.out if args.out is not None else Path("results") / case.name
     # the destination is checked (and the staging directory made) before any work; the
-    # renderer worker imports pyvista and opens its OpenGL context while we solve; leaving
-    # the blocks (an error, Ctrl-C, SIGTERM) ends the worker and removes the staging
+    # renderer worker imports pyvista and opens its OpenGL context, the figure worker
+    # imports matplotlib, while we solve; leaving the blocks (an error, Ctrl-C, SIGTERM)
+    # ends the workers and removes the staging
     with staged_directory(out, "run") as stage, contextlib.ExitStack() as stack:
         echo(f"jerkfem {__version__}: {case.name} ({case.mesh.element}) -> {out}/")
         renderings = stack.enter_context(
             ModeRenderings.start(case, echo, cleanup=stage) or contextlib.nullcontext()
+        )
+        figures = stack.enter_context(
+            FigureDrawing.start(case, echo, cleanup=stage) or contextlib.nullcontext()
         )
         from fem.io.outputs import write_outputs
         from fem.pipeline import analyse
 
         analysis = analyse(case, echo=echo, force=args.force, warn=lambda m: echo(f"warning: {m}"))
         with writing(out):  # disk full, permissions: one sentence, exit 74 or 73
-            write_outputs(analysis, stage, sha, echo=echo, renderings=renderings, timings=stages)
+            write_outputs(
+                analysis, stage, sha, echo=echo, renderings=renderings, timings=stages,
+                figures=figures,
+            )  # fmt: skip
     from fem.io.report import terminal_summary
 
     print(terminal_summary(analysis))

@@ -21,6 +21,7 @@ from fem import __version__
 from fem.constants import RAD_TO_DEG
 from fem.design_checks import checks
 from fem.io.design import design_summary
+from fem.io.figures import FigureDrawing
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
 from fem.io.renders import ModeRenderings, mode_field_data, mode_fields
@@ -185,15 +186,19 @@ def write_outputs(
     echo=None,
     renderings: ModeRenderings | None = None,
     timings: Mapping[str, float] | None = None,
+    figures: FigureDrawing | None = None,
 ) -> dict:
     """Write every result file into ``directory`` (an empty staging directory: files are
     written directly, the swap of the whole directory makes the run atomic).
 
-    ``renderings`` are the run's mode renderings, started early (see
-    :mod:`fem.io.renders`); without them, a case that asks for renderings gets them
-    started here (and closed). They render while the tables and figures are written.
-    ``timings`` are stages before the analysis (``load case``, ...), written into
-    ``timings.json`` first, then the analysis' and the output stages.
+    ``renderings`` are the run's mode renderings and ``figures`` its figure worker,
+    started early (see :mod:`fem.io.renders`, :mod:`fem.io.figures`); without them, a
+    case that asks for renderings or figures gets them started here (and closed). The
+    workers render and draw while the tables are written; report.html, which holds their
+    pictures, comes last. ``timings`` are stages before the analysis (``load case``,
+    ...), written into ``timings.json`` first, then the analysis' and the output stages
+    (the parent's), then the workers' own, which overlap them (``renderer_s``,
+    ``figures_s``).
     """
     echo = echo or (lambda s: None)
     d = Path(directory)
@@ -207,6 +212,12 @@ def write_outputs(
             renderings = ModeRenderings.start(analysis.case, echo)
             if renderings is not None:
                 stack.enter_context(renderings)
+        if figures is None:
+            figures = FigureDrawing.start(analysis.case, echo)
+            if figures is not None:
+                stack.enter_context(figures)
+        if figures is not None and analysis.harmonic is not None:
+            figures.submit(analysis, d)  # the longest job of the output stage: first
         fields = mode_fields(analysis.model, modal)
         if renderings is not None:
             scratch.mkdir()
@@ -243,6 +254,9 @@ def write_outputs(
         if renderings is not None:
             renderings.collect()
             stages.lap("render wait")
+        if figures is not None:
+            figures.collect()
+            stages.add(figures.stages)  # its wait (and, drawn here, their stages)
         thumbnails = renderings.thumbnails if renderings is not None else {}
         write_text(d / "report.html", html_report(analysis, d, thumbnails, case_sha256))
         stages.lap("write report.html")
@@ -250,6 +264,8 @@ def write_outputs(
     record = {"stages_s": times}
     if renderings is not None and renderings.pool.times:
         record["renderer_s"] = renderings.pool.times  # the worker's own, overlapping
+    if figures is not None and figures.times:
+        record["figures_s"] = figures.times  # likewise
     write_json(d / "timings.json", record)  # kept out of the summary:
     write_json(d / "summary.json", data)  # two runs of one case give identical summaries
     echo(f"  wrote {len(list(d.iterdir()))} files")
@@ -267,6 +283,12 @@ class _Clock:
         now = time.perf_counter()
         self.times[name] = self.times.get(name, 0.0) + now - self._t
         self._t = now
+
+    def add(self, times: Mapping[str, float]) -> None:
+        """Stages timed elsewhere, which end now."""
+        for name, seconds in times.items():
+            self.times[name] = self.times.get(name, 0.0) + seconds
+        self._t = time.perf_counter()
 
 
 def _write_harmonic(analysis: Analysis, d: Path, stages: _Clock) -> None:
@@ -337,9 +359,3 @@ def _write_harmonic(analysis: Analysis, d: Path, stages: _Clock) -> None:
         field_data["probe_frequencies_hz"] = list(h.probe_fields)
         write_vtu(d / "harmonic.vtu", model.mesh, fields, field_data)
     stages.lap("write harmonic tables")
-    if analysis.case.output.plots:
-        from fem import plot  # matplotlib: imported only by runs that draw
-
-        stages.lap("import matplotlib")
-        plot.figures(d, analysis)
-        stages.lap("write figures")

@@ -1,14 +1,20 @@
-"""The renderer worker: one ``spawn`` process of a :class:`ProcessPoolExecutor`.
+"""The run's warm worker processes: each one ``spawn`` process of a
+:class:`ProcessPoolExecutor`, warmed up while the parent meshes and solves.
 
-:class:`RenderPool` starts the worker at once; its initializer imports pyvista, opens the
-off-screen OpenGL context and draws a small warm-up picture (compiling the shaders) while
-the parent goes on meshing and solving. :meth:`RenderPool.render` sends render jobs (see
-:func:`fem.render.render_jobs`; the mesh and mode arrays travel pickled) and returns a
-future. A worker that crashes (VTK segfaults without an OpenGL library) breaks the pool:
-that arrives as ``BrokenProcessPool`` and becomes one warning line and no PNGs, never an
-error. The worker ignores Ctrl-C (the parent handles it and ends the worker) and ends by
-itself when the parent dies (``multiprocessing.parent_process().sentinel``), removing the
-parent's unfinished staging directory on its way out.
+:class:`WarmWorker` starts its worker at once; the initializer follows the parent (see
+below) and runs a warm-up function: the renderer's (:class:`RenderPool`) imports pyvista,
+opens the off-screen OpenGL context and draws a small warm-up picture (compiling the
+shaders); the figure worker's (:mod:`fem.io.figures`) imports matplotlib and draws a small
+figure. Jobs are module-level functions with pickled arguments; :meth:`WarmWorker.reply`
+waits for one. A worker that crashes (VTK segfaults without an OpenGL library) breaks the
+pool, whether before a job was sent or during it: that arrives as ``BrokenProcessPool``
+and becomes one warning line, never an error (the renderer: no PNGs; the figures: drawn
+in the parent). A worker ignores Ctrl-C (the parent handles it and ends the worker) and
+ends by itself when the parent dies (``multiprocessing.parent_process().sentinel``),
+removing the parent's unfinished staging directory on its way out.
+
+:meth:`RenderPool.render` sends render jobs (see :func:`fem.render.render_jobs`; the
+mesh and mode arrays travel pickled) and returns a future.
 """
 
 from __future__ import annotations
@@ -66,14 +72,22 @@ _canvas = None
 _startup_s = 0.0
 
 
-def _initialize(cleanup: str | None) -> None:
-    """The worker's start: follow the parent, then warm up VTK (a failure here leaves
-    the canvas unset; each job then reports the error it meets)."""
-    global _canvas, _startup_s
+def _initialize(cleanup: str | None, warm_up: Callable[[], None]) -> None:
+    """The worker's start: follow the parent, then ``warm_up`` (a failure there is the
+    warm-up's to note; each job then reports the error it meets)."""
+    global _startup_s
     t0 = time.perf_counter()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _follow_parent(cleanup)
+    warm_up()
+    _startup_s = time.perf_counter() - t0
+
+
+def _warm_up_renderer() -> None:
+    """Import pyvista and draw a tiny picture on the worker's canvas (left unset when
+    that fails: each render job then reports the error)."""
+    global _canvas
     warnings.simplefilter("ignore")  # pyvista deprecations are not the user's business
     from fem.render import _Canvas, _warm_up, headless_environment
 
@@ -83,7 +97,6 @@ def _initialize(cleanup: str | None) -> None:
         _warm_up(_canvas)
     except Exception:
         _canvas = None
-    _startup_s = time.perf_counter() - t0
 
 
 def _follow_parent(cleanup: str | None) -> None:
@@ -103,21 +116,20 @@ def _follow_parent(cleanup: str | None) -> None:
     threading.Thread(target=watch, name="jerkfem-parent-watch", daemon=True).start()
 
 
+def worker_times(**stages_s: float) -> dict[str, float]:
+    """A worker's times for its reply: its start-up (the warm-up included), the given
+    stages (``render_s=...``) and its CPU time so far (user + system)."""
+    times = os.times()
+    return {"startup_s": _startup_s, **stages_s, "cpu_s": times.user + times.system}
+
+
 def render_in_worker(jobs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Render ``jobs`` on the worker's canvas; the per-job results and the times."""
     from fem.render import render_jobs
 
     t0 = time.perf_counter()
     results = render_jobs(jobs, _canvas)
-    times = os.times()
-    return {
-        "results": results,
-        "times": {
-            "startup_s": _startup_s,
-            "render_s": time.perf_counter() - t0,
-            "cpu_s": times.user + times.system,
-        },
-    }
+    return {"results": results, "times": worker_times(render_s=time.perf_counter() - t0)}
 
 
 def _ready() -> float:
@@ -128,12 +140,16 @@ def _ready() -> float:
 # --------------------------------------------------------------------------- in the parent
 
 
-class RenderPool:
-    """One renderer worker, started at once; close it (or leave the ``with`` block) in
-    any case. ``cleanup``: a directory the worker removes if the parent dies first."""
+class WarmWorker:
+    """One worker process, started at once and warmed up by ``warm_up`` (a module-level
+    function: it travels by name); close it (or leave the ``with`` block) in any case.
+    ``cleanup``: a directory the worker removes if the parent dies first."""
 
-    def __init__(self, warn: Warn | None = None, cleanup: Path | None = None):
+    def __init__(
+        self, warm_up: Callable[[], None], warn: Warn | None = None, cleanup: Path | None = None
+    ):
         self.warn = warn or (lambda s: None)
+        #: the worker's own times of its last reply (see :func:`worker_times`)
         self.times: dict[str, float] = {}
         self._failed = False
         # Python ignores SIGPIPE (a write to a dead worker's pipe is an error, then the
@@ -144,7 +160,7 @@ class RenderPool:
         context = multiprocessing.get_context("spawn")
         self._executor = ProcessPoolExecutor(
             max_workers=1, mp_context=context, initializer=_initialize,
-            initargs=(None if cleanup is None else str(cleanup),),
+            initargs=(None if cleanup is None else str(cleanup), warm_up),
         )  # fmt: skip
         # start the worker now; Ctrl-C or SIGTERM waits the few milliseconds the launch
         # takes (cut short, it would leave the child reading half its start-up data)
@@ -155,31 +171,35 @@ class RenderPool:
             self.close(abort=True)
             raise
 
-    def __enter__(self) -> RenderPool:
+    def __enter__(self):
         return self
 
     def __exit__(self, exc_type, *exc) -> None:
         self.close(abort=exc_type is not None)
 
-    def render(self, jobs: Sequence[dict[str, Any]]) -> Future:
-        """Send the jobs; returns at once (:meth:`results` waits)."""
-        return self._executor.submit(render_in_worker, list(jobs))
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
+        """Send a job; returns at once (:meth:`reply` waits). A worker gone already (it
+        crashed while warming up) gives a future holding that ``BrokenProcessPool``."""
+        try:
+            return self._executor.submit(fn, *args)
+        except (BrokenProcessPool, RuntimeError) as error:  # broken, or closed after a crash
+            future: Future = Future()
+            future.set_exception(BrokenProcessPool(str(error)))
+            return future
 
-    def results(self, future: Future, timeout: float = 300.0) -> list[dict[str, Any]] | None:
-        """The per-job results of :meth:`render`, or ``None`` (with one warning line)
-        when the worker crashed or timed out."""
+    def reply(self, future: Future, crashed: str, timed_out: str, timeout: float = 300.0):
+        """The job's reply, or ``None`` after one warning line: ``crashed`` when the
+        worker died, ``timed_out`` (formatted with ``timeout``) when no reply came in
+        ``timeout`` seconds (the worker is ended then)."""
         try:
             reply = future.result(timeout=timeout)
         except BrokenProcessPool:
-            return self._fail(f"the renderer crashed; no PNG renderings were made: {FIX}.")
+            return self._fail(crashed)
         except TimeoutError:
             self.close(abort=True)
-            return self._fail(f"rendering timed out after {timeout:g} s; no PNG renderings.")
-        self.times = dict(reply["times"])
-        for r in reply["results"]:
-            if not r.get("ok"):
-                self.warn(f"could not render {Path(r['png']).name}: {r.get('error')}.")
-        return reply["results"]
+            return self._fail(timed_out.format(timeout=timeout))
+        self.times = dict(reply.get("times", {})) if isinstance(reply, dict) else {}
+        return reply
 
     def close(self, abort: bool = False) -> None:
         """End the worker: at once when ``abort`` (an error, Ctrl-C); else once idle, also
@@ -201,6 +221,31 @@ class RenderPool:
             self._failed = True
             self.warn(message)
         return None
+
+
+class RenderPool(WarmWorker):
+    """The renderer worker (pyvista warmed up); as :class:`WarmWorker`."""
+
+    def __init__(self, warn: Warn | None = None, cleanup: Path | None = None):
+        super().__init__(_warm_up_renderer, warn, cleanup)
+
+    def render(self, jobs: Sequence[dict[str, Any]]) -> Future:
+        """Send the jobs; returns at once (:meth:`results` waits)."""
+        return self.submit(render_in_worker, list(jobs))
+
+    def results(self, future: Future, timeout: float = 300.0) -> list[dict[str, Any]] | None:
+        """The per-job results of :meth:`render`, or ``None`` (with one warning line)
+        when the worker crashed or timed out."""
+        reply = self.reply(
+            future, f"the renderer crashed; no PNG renderings were made: {FIX}.",
+            "rendering timed out after {timeout:g} s; no PNG renderings.", timeout,
+        )  # fmt: skip
+        if reply is None:
+            return None
+        for r in reply["results"]:
+            if not r.get("ok"):
+                self.warn(f"could not render {Path(r['png']).name}: {r.get('error')}.")
+        return reply["results"]
 
 
 def render_once(

@@ -1,0 +1,160 @@
+"""The figures of a harmonic run (levels.png, bode.png, electrical.png, calibration.png:
+:data:`fem.plot.FIGURES`), drawn by a worker process off the run's critical path.
+
+``jerkfem run`` starts the figure worker as soon as the case is read, when the case draws
+figures (``output.plots`` and a harmonic section): its ``import matplotlib`` and a small
+warm-up figure (fonts, the mathtext parser) overlap the meshing and solving in the parent.
+Once ``analyse`` has returned, :func:`fem.io.outputs.write_outputs` sends
+:class:`FigureInputs`, only what the figures read (tens of kB: the harmonic result
+without its probe fields, the natural frequencies, the sensor's band and range, the
+frequency axis), and the worker draws into the results (staging) directory while the
+parent writes the tables and VTU files and the renderer draws the modes; report.html,
+which holds the figures, is written after :meth:`FigureDrawing.collect`. A worker that
+crashed or timed out is one warning line and the parent draws the figures itself: the
+same pixels either way. A case without figures starts no worker.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from concurrent.futures import Future
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fem.constants import RAD_TO_DEG
+from fem.io.render_pool import WarmWorker, worker_times
+
+Echo = Callable[[str], None]
+
+
+@dataclasses.dataclass(frozen=True)
+class FigureInputs:
+    """Everything :func:`fem.plot.draw` reads: the harmonic result (its probe fields and
+    probe states left out: whole-model arrays no figure shows), the natural frequencies
+    (Hz), the sensor's band (Hz) and the gyroscope's range (deg/s), and
+    ``output.frequency_axis``."""
+
+    harmonic: Any  # fem.pipeline.HarmonicResult
+    modal_hz: np.ndarray
+    band_hz: tuple[float, float]
+    gyro_range_deg_s: float
+    frequency_axis: str
+
+
+def figure_inputs(analysis) -> FigureInputs:
+    """The :class:`FigureInputs` of a harmonic run's ``Analysis``."""
+    case = analysis.case
+    return FigureInputs(
+        harmonic=dataclasses.replace(analysis.harmonic, probe_fields={}, probe_states={}),
+        modal_hz=np.asarray(analysis.modal.frequencies_hz, float),
+        band_hz=tuple(float(f) for f in case.sensor.band_hz),
+        gyro_range_deg_s=float(case.sensor.gyro_range * RAD_TO_DEG),
+        frequency_axis=getattr(case.output, "frequency_axis", "log"),
+    )
+
+
+def draws_figures(case) -> bool:
+    """Whether a run of ``case`` draws :data:`fem.plot.FIGURES`."""
+    return bool(case.output.plots) and case.harmonic is not None
+
+
+# --------------------------------------------------------------------------- in the worker
+
+
+def _warm_up_figures() -> None:
+    """The figure worker's warm-up: matplotlib imported, a small figure drawn."""
+    from fem import plot
+
+    plot.warm_up()
+
+
+def draw_in_worker(directory: str, inputs: FigureInputs) -> dict[str, Any]:
+    """Draw the figures into ``directory``; their names and the worker's times."""
+    from fem import plot
+
+    t0 = time.perf_counter()
+    names = plot.draw(Path(directory), inputs)
+    return {"names": names, "times": worker_times(draw_s=time.perf_counter() - t0)}
+
+
+# --------------------------------------------------------------------------- in the parent
+
+
+class FigureDrawing:
+    """A run's figures: the warm worker that draws them, or the parent when it is gone.
+
+    ``start`` it early; ``submit`` once the analysis exists (returns at once);
+    ``collect`` waits for the figures (drawing them here if the worker failed); ``close``
+    (or leave the ``with`` block) in any case.
+    """
+
+    def __init__(self, echo: Echo | None = None, cleanup: Path | None = None):
+        self.echo = echo or (lambda s: None)
+        self.worker = WarmWorker(
+            _warm_up_figures, warn=lambda msg: self.echo(f"  warning: {msg}"), cleanup=cleanup
+        )
+        self._job: tuple[Future, Path, FigureInputs] | None = None
+        #: the parent's stages of :meth:`collect` (``figures wait``; after a failed
+        #: worker also ``import matplotlib`` and ``write figures``)
+        self.stages: dict[str, float] = {}
+
+    @classmethod
+    def start(
+        cls, case, echo: Echo | None = None, cleanup: Path | None = None
+    ) -> FigureDrawing | None:
+        """A started figure worker when the case draws figures, else ``None``.
+        ``cleanup``: the staging directory the worker removes should the parent be
+        killed."""
+        return cls(echo, cleanup) if draws_figures(case) else None
+
+    def __enter__(self) -> FigureDrawing:
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        self.worker.close(abort=exc_type is not None)
+
+    @property
+    def times(self) -> dict[str, float]:
+        """The worker's own times (start-up, drawing, CPU): empty when it drew nothing."""
+        return self.worker.times
+
+    def submit(self, analysis, directory: Path) -> None:
+        """Send the worker the figures to draw into ``directory``; returns at once."""
+        inputs = figure_inputs(analysis)
+        future = self.worker.submit(draw_in_worker, str(directory), inputs)
+        self._job = (future, Path(directory), inputs)
+
+    def collect(self) -> list[str]:
+        """Wait for the figures; their names. A worker that crashed or timed out has
+        said so in one warning line; the figures are then drawn here. The worker ends."""
+        if self._job is None:
+            return []
+        future, directory, inputs = self._job
+        self._job = None
+        t0 = time.perf_counter()
+        then = "the figures are drawn by the main process instead"
+        reply = self.worker.reply(
+            future, f"the figure worker crashed; {then}.",
+            f"the figure worker gave no reply in {{timeout:g}} s; {then}.",
+        )  # fmt: skip
+        self.worker.close()
+        self.stages["figures wait"] = time.perf_counter() - t0
+        if reply is not None:
+            took = self.times.get("draw_s", float("nan"))
+            self.echo(
+                f"  figures: {len(reply['names'])} drawn in {took:.2f} s by the figure "
+                f"worker, waited {self.stages['figures wait']:.2f} s"
+            )
+            return reply["names"]
+        t1 = time.perf_counter()
+        from fem import plot  # matplotlib, here only when the worker failed
+
+        t2 = time.perf_counter()
+        names = plot.draw(directory, inputs)  # over any half-written PNG
+        self.stages["import matplotlib"] = t2 - t1
+        self.stages["write figures"] = time.perf_counter() - t2
+        return names
