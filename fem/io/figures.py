@@ -85,21 +85,26 @@ def draw_in_worker(directory: str, inputs: FigureInputs) -> dict[str, Any]:
 
 
 class FigureDrawing:
-    """A run's figures: the warm worker that draws them, or the parent when it is gone.
+    """A run's figures: drawn by a warm worker, or by this process when there is none
+    (``worker=False``) or it failed.
 
     ``start`` it early; ``submit`` once the analysis exists (returns at once);
-    ``collect`` waits for the figures (drawing them here if the worker failed); ``close``
-    (or leave the ``with`` block) in any case.
+    ``collect`` waits for the figures (drawing them here without a worker); ``close`` (or
+    leave the ``with`` block) in any case.
     """
 
-    def __init__(self, echo: Echo | None = None, cleanup: Path | None = None):
+    #: how long :meth:`collect` waits for the worker before drawing here
+    TIMEOUT_S = 300.0
+
+    def __init__(self, echo: Echo | None = None, cleanup: Path | None = None, worker=True):
         self.echo = echo or (lambda s: None)
-        self.worker = WarmWorker(
-            _warm_up_figures, warn=lambda msg: self.echo(f"  warning: {msg}"), cleanup=cleanup
-        )
-        self._job: tuple[Future, Path, FigureInputs] | None = None
-        #: the parent's stages of :meth:`collect` (``figures wait``; after a failed
-        #: worker also ``import matplotlib`` and ``write figures``)
+        self.worker = None
+        if worker:
+            warn = lambda msg: self.echo(f"  warning: {msg}")  # noqa: E731
+            self.worker = WarmWorker(_warm_up_figures, warn=warn, cleanup=cleanup)
+        self._job: tuple[Future | None, Path, FigureInputs] | None = None
+        #: this process's stages of :meth:`collect`: ``figures wait`` for a worker, and
+        #: ``import matplotlib`` and ``write figures`` when drawn here
         self.stages: dict[str, float] = {}
 
     @classmethod
@@ -115,17 +120,24 @@ class FigureDrawing:
         return self
 
     def __exit__(self, exc_type, *exc) -> None:
-        self.worker.close(abort=exc_type is not None)
+        self.close(abort=exc_type is not None)
+
+    def close(self, abort: bool = False) -> None:
+        """End the worker (at once: see :meth:`WarmWorker.close`)."""
+        if self.worker is not None:
+            self.worker.close(abort=abort)
 
     @property
     def times(self) -> dict[str, float]:
         """The worker's own times (start-up, drawing, CPU): empty when it drew nothing."""
-        return self.worker.times
+        return self.worker.times if self.worker is not None else {}
 
     def submit(self, analysis, directory: Path) -> None:
         """Send the worker the figures to draw into ``directory``; returns at once."""
         inputs = figure_inputs(analysis)
-        future = self.worker.submit(draw_in_worker, str(directory), inputs)
+        future = None
+        if self.worker is not None:
+            future = self.worker.submit(draw_in_worker, str(directory), inputs)
         self._job = (future, Path(directory), inputs)
 
     def collect(self) -> list[str]:
@@ -135,23 +147,23 @@ class FigureDrawing:
             return []
         future, directory, inputs = self._job
         self._job = None
-        t0 = time.perf_counter()
-        then = "the figures are drawn by the main process instead"
-        reply = self.worker.reply(
-            future, f"the figure worker crashed; {then}.",
-            f"the figure worker gave no reply in {{timeout:g}} s; {then}.",
-        )  # fmt: skip
-        self.worker.close()
-        self.stages["figures wait"] = time.perf_counter() - t0
-        if reply is not None:
-            took = self.times.get("draw_s", float("nan"))
-            self.echo(
-                f"  figures: {len(reply['names'])} drawn in {took:.2f} s by the figure "
-                f"worker, waited {self.stages['figures wait']:.2f} s"
-            )
-            return reply["names"]
+        if future is not None:
+            t0 = time.perf_counter()
+            then = "the figures are drawn by the main process instead"
+            reply = self.worker.reply(
+                future, f"the figure worker crashed; {then}.",
+                f"the figure worker gave no reply in {{timeout:g}} s; {then}.", self.TIMEOUT_S,
+            )  # fmt: skip
+            self.worker.close()
+            self.stages["figures wait"] = time.perf_counter() - t0
+            if reply is not None:
+                self.echo(
+                    f"  figures: {len(reply['names'])} drawn in {self.times['draw_s']:.2f} s "
+                    f"by the figure worker, waited {self.stages['figures wait']:.2f} s"
+                )
+                return reply["names"]
         t1 = time.perf_counter()
-        from fem import plot  # matplotlib, here only when the worker failed
+        from fem import plot  # matplotlib, in this process only when drawing here
 
         t2 = time.perf_counter()
         names = plot.draw(directory, inputs)  # over any half-written PNG

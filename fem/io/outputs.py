@@ -21,7 +21,7 @@ from fem import __version__
 from fem.constants import RAD_TO_DEG
 from fem.design_checks import checks
 from fem.io.design import design_summary
-from fem.io.figures import FigureDrawing
+from fem.io.figures import FigureDrawing, draws_figures
 from fem.io.files import write_csv, write_json, write_vtu
 from fem.io.html_report import html_report
 from fem.io.renders import ModeRenderings, mode_field_data, mode_fields
@@ -193,12 +193,12 @@ def write_outputs(
 
     ``renderings`` are the run's mode renderings and ``figures`` its figure worker,
     started early (see :mod:`fem.io.renders`, :mod:`fem.io.figures`); without them, a
-    case that asks for renderings or figures gets them started here (and closed). The
-    workers render and draw while the tables are written; report.html, which holds their
-    pictures, comes last. ``timings`` are stages before the analysis (``load case``,
-    ...), written into ``timings.json`` first, then the analysis' and the output stages
-    (the parent's), then the workers' own, which overlap them (``renderer_s``,
-    ``figures_s``).
+    case that asks for renderings gets them started here (and closed), and its figures
+    are drawn by this process after the tables. The workers render and draw while the
+    tables are written; report.html, which holds their pictures, comes last.
+    ``timings`` are stages before the analysis (``load case``, ...), written into
+    ``timings.json`` first, then the analysis' and the output stages (this process's),
+    then the workers' own, which overlap them (``renderer_s``, ``figures_s``).
     """
     echo = echo or (lambda s: None)
     d = Path(directory)
@@ -212,10 +212,8 @@ def write_outputs(
             renderings = ModeRenderings.start(analysis.case, echo)
             if renderings is not None:
                 stack.enter_context(renderings)
-        if figures is None:
-            figures = FigureDrawing.start(analysis.case, echo)
-            if figures is not None:
-                stack.enter_context(figures)
+        if figures is None and draws_figures(analysis.case):
+            figures = FigureDrawing(echo, worker=False)  # drawn here, after the tables
         if figures is not None and analysis.harmonic is not None:
             figures.submit(analysis, d)  # the longest job of the output stage: first
         fields = mode_fields(analysis.model, modal)
@@ -251,12 +249,12 @@ def write_outputs(
             stages.lap("write transient")
         write_text(d / "report.md", markdown_report(analysis))
         stages.lap("write report.md")
+        if figures is not None:  # first: drawn here (without a worker) while it renders
+            figures.collect()
+            stages.add(figures.stages)  # the wait for the worker, or the drawing here
         if renderings is not None:
             renderings.collect()
             stages.lap("render wait")
-        if figures is not None:
-            figures.collect()
-            stages.add(figures.stages)  # its wait (and, drawn here, their stages)
         thumbnails = renderings.thumbnails if renderings is not None else {}
         write_text(d / "report.html", html_report(analysis, d, thumbnails, case_sha256))
         stages.lap("write report.html")
