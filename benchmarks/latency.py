@@ -12,17 +12,20 @@ older commit), and prints
 
 1. per run and as the median: wall time, CPU time (user + system, the renderer child
    included) and peak RSS (the largest single process, as ``/usr/bin/time`` reports it);
-2. the median wall time of each stage, from the run's ``timings.json``: loading the case
-   and importing matplotlib, assembly, factorization, eigsh (``modal solve``), static
-   solve, harmonic sweep, tables and VTU files, figures, the wait for the mode
-   renderings, ``report.html``, and ``other`` (the wall time no stage accounts for: the
-   interpreter and its imports, swapping the results directory in, exit); then the
-   renderer worker's own start-up (pyvista import, OpenGL context, warm-up picture) and
-   rendering time and CPU, which overlap the stages above.
+2. the median wall time of each stage, from the run's ``timings.json``: loading the case,
+   assembly, factorization, eigsh (``modal solve``), static solve, harmonic sweep,
+   tables and VTU files, the figures drawn by the main process (matplotlib's import
+   included; only without a figure worker), the waits for the figure worker and for the
+   mode renderings, ``report.html``, and ``other`` (the wall time no stage accounts for:
+   the interpreter and its imports, swapping the results directory in, exit); then the
+   workers' own times, which overlap the stages above: the renderer's start-up (pyvista
+   import, OpenGL context, warm-up picture), rendering and CPU, and the figure worker's
+   start-up (matplotlib import, warm-up figure), drawing and CPU.
 
 ``--optimisations`` instead prints one row per optimisation, each switched off alone in
-fresh processes (the time it concerns with it and without it); ``--before DIR`` runs
-another checkout and this one alternately and prints both reports.
+fresh processes (the time it concerns with it and without it; ``--only TEXT``: the rows
+whose name holds TEXT); ``--before DIR`` runs another checkout and this one alternately
+and prints both reports.
 
 The machine's load average is printed before and after: on a shared machine the CPU
 times are steadier than the wall times.
@@ -48,18 +51,25 @@ CASE = REPO / "cases" / "l35.yaml"
 
 #: report rows: label -> the timings.json stages summed into it
 GROUPS: dict[str, tuple[str, ...]] = {
-    "load case, import matplotlib": ("startup", "load case", "imports", "import matplotlib"),
+    "load case": ("startup", "load case", "imports"),
     "assembly": ("assemble model",),
     "factor K - sigma M": ("factor K - sigma M",),
     "eigsh (modal solve)": ("modal solve",),
     "static solve": ("static solve",),
     "harmonic sweep, closed forms": ("harmonic sweep", "closed forms"),
     "tables, VTU, report.md": ("write modes", "write harmonic tables", "write report.md"),
-    "figures (PNG)": ("write figures",),
+    "figures (PNG) drawn by the main process": ("import matplotlib", "write figures"),
+    "wait for the figure worker": ("figures wait",),
     "wait for renderings": ("render wait",),
     "report.html": ("write report.html",),
 }
-CHILD = {"startup_s": "start-up", "render_s": "renderings", "cpu_s": "CPU (user + system)"}
+#: the workers' own times (timings.json key -> its report rows: key -> label)
+WORKERS: dict[str, tuple[str, dict[str, str]]] = {
+    "renderer_s": ("renderer child", {
+        "startup_s": "start-up", "render_s": "renderings", "cpu_s": "CPU (user + system)"}),
+    "figures_s": ("figure worker", {
+        "startup_s": "start-up", "draw_s": "figures", "cpu_s": "CPU (user + system)"}),
+}  # fmt: skip
 
 
 @dataclass
@@ -69,6 +79,7 @@ class Run:
     peak_rss_mb: float
     stages_s: dict[str, float] = field(default_factory=dict)
     renderer_s: dict[str, float] = field(default_factory=dict)
+    figures_s: dict[str, float] = field(default_factory=dict)
     files: list[str] = field(default_factory=list)
 
 
@@ -108,7 +119,8 @@ def run_once(case: Path, overrides: Sequence[str], repo: Path | None = None) -> 
         return Run(
             wall_s=wall, cpu_s=usage.ru_utime + usage.ru_stime,
             peak_rss_mb=usage.ru_maxrss / 1024, stages_s=timings.get("stages_s", {}),
-            renderer_s=timings.get("renderer_s", {}), files=sorted(p.name for p in out.iterdir()),
+            renderer_s=timings.get("renderer_s", {}), figures_s=timings.get("figures_s", {}),
+            files=sorted(p.name for p in out.iterdir()),
         )  # fmt: skip
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -153,13 +165,14 @@ def print_breakdown(runs: Sequence[Run]) -> None:
     for label in labels:
         t = median([row.get(label, 0.0) for row in rows])
         print(f"{label:<36}  {t:>6.2f}  {t / wall:>6.0%}")
-    child = [r.renderer_s for r in runs if r.renderer_s]
-    if child:
-        print("renderer child (overlaps the stages above):")
-        for key, label in CHILD.items():
-            values = [c[key] for c in child if key in c]
-            if values:
-                print(f"  {label:<34}  {median(values):>6.2f}")
+    for attribute, (name, rows) in WORKERS.items():
+        child = [getattr(r, attribute) for r in runs if getattr(r, attribute)]
+        if child:
+            print(f"{name} (overlaps the stages above):")
+            for key, label in rows.items():
+                values = [c[key] for c in child if key in c]
+                if values:
+                    print(f"  {label:<34}  {median(values):>6.2f}")
 
 
 #: the optimisations, each switched off alone (in a fresh process, as a run meets them):
@@ -184,6 +197,17 @@ code = main(["run", sys.argv[2], "--out", sys.argv[1] + "/r", *sum((["--set", kv
             for kv in sys.argv[3:]), [])])
 sys.stdout.write(f"{time.time()}\\n"); sys.stdout.flush()
 OFF
+"""
+_RUN = """
+import os, sys, time
+from fem.cli import main
+from fem.io import figures
+OFF
+t0 = time.perf_counter()
+main(["run", sys.argv[2], "--out", sys.argv[1] + "/r", *sum((["--set", kv]
+      for kv in sys.argv[3:]), [])])
+sys.stdout.write(f"{time.perf_counter() - t0}\\n"); sys.stdout.flush()
+os._exit(0)
 """
 _UNITS = """
 import sys, time
@@ -264,6 +288,9 @@ OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
     "os._exit after the run, no interpreter teardown (fem/cli.py)": (
         _EXIT, "os._exit(0)", "",
     ),
+    "figures drawn by a warm worker in parallel, the whole run (fem/io/figures.py)": (
+        _RUN, "", "figures.FigureDrawing.start = classmethod(lambda cls, *a, **k: None)",
+    ),
 }  # fmt: skip
 
 
@@ -282,17 +309,20 @@ def _timed_snippet(code: str, case: Path, overrides: Sequence[str]) -> float:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def print_optimisations(case: Path, overrides: Sequence[str], runs: int) -> None:
-    """One row per optimisation: the time it concerns with it and with it switched off
-    (alone), medians of ``runs`` fresh processes each, alternating."""
-    print(f"\n{'optimisation (median s)':<74}  {'on':>6}  {'off':>6}  {'worth':>6}")
+def print_optimisations(case: Path, overrides: Sequence[str], runs: int, only: str = "") -> None:
+    """One row per optimisation (those whose name holds ``only``): the time it concerns
+    with it and with it switched off (alone), medians of ``runs`` fresh processes each,
+    alternating."""
+    print(f"\n{'optimisation (median s)':<80}  {'on':>6}  {'off':>6}  {'worth':>6}")
     for label, (snippet, on_code, off_code) in OPTIMISATIONS.items():
+        if only not in label:
+            continue
         on, off = [], []
         for _ in range(runs):
             on.append(_timed_snippet(snippet.replace("OFF", on_code), case, overrides))
             off.append(_timed_snippet(snippet.replace("OFF", off_code), case, overrides))
         a, b = median(on), median(off)
-        print(f"{label:<74}  {a:>6.2f}  {b:>6.2f}  {b - a:>+6.2f}")
+        print(f"{label:<80}  {a:>6.2f}  {b:>6.2f}  {b - a:>+6.2f}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -315,12 +345,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--optimisations", action="store_true",
         help="one row per optimisation, each switched off alone in fresh processes",
     )  # fmt: skip
+    p.add_argument("--only", default="", metavar="TEXT",
+                   help="with --optimisations: only the rows whose name holds TEXT")  # fmt: skip
     args = p.parse_args(argv)
     case = args.case.resolve()
     repo = None if args.repo is None else args.repo.resolve()
     if args.optimisations:
         print(f"case {case}; load average before: {load_average()}")
-        print_optimisations(case, args.overrides, args.runs)
+        print_optimisations(case, args.overrides, args.runs, args.only)
         print(f"load average after: {load_average()}")
         return 0
     if args.before is not None:

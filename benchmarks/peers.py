@@ -246,7 +246,8 @@ def worker_run(mesh: str, backend: str, extra: list[str] | None = None) -> dict[
     return {"wall_s": wall, "cpu_s": cpu_s(resource.RUSAGE_CHILDREN),
             "peak_rss_mb": peak_rss_mb(resource.RUSAGE_CHILDREN), "freqs_hz": freqs,
             "load_avg": load, "stages_s": timings.get("stages_s", {}),
-            "renderer_s": timings.get("renderer_s", {}), "n_files": len(files),
+            "renderer_s": timings.get("renderer_s", {}),
+            "figures_s": timings.get("figures_s", {}), "n_files": len(files),
             "out_bytes": out_bytes}  # fmt: skip
 
 
@@ -882,6 +883,11 @@ def report_whole_run(mesh: str, runs: dict[str, list[dict]], fl: dict[str, Any])
         print("| (renderer child, overlapping: start-up / rendering / CPU) | "
               + " / ".join(f"{_median([x.get(k, np.nan) for x in rend]):.2f}"
                            for k in ("startup_s", "render_s", "cpu_s")) + " | - |")  # fmt: skip
+    figs = [r["figures_s"] for r in runs[pics] if r.get("figures_s")]
+    if figs:
+        print("| (figure worker, overlapping: start-up / drawing / CPU) | "
+              + " / ".join(f"{_median([x.get(k, np.nan) for x in figs]):.2f}"
+                           for k in ("startup_s", "draw_s", "cpu_s")) + " | - |")  # fmt: skip
     # each stage against its physical floor (no-picture run: the stages the floor concerns)
     stages = {st: _median([r["stages_s"].get(st, 0.0) for r in runs[nopics]]) for st in names}
     out_bytes = _median([r["out_bytes"] for r in runs[nopics]])
