@@ -66,10 +66,14 @@ def draws_figures(case) -> bool:
 
 
 def _warm_up_figures() -> None:
-    """The figure worker's warm-up: matplotlib imported, a small figure drawn."""
-    from fem import plot
+    """The figure worker's warm-up: matplotlib imported, a small figure drawn (a failure
+    here leaves the worker up: the job then meets the error and reports it)."""
+    try:
+        from fem import plot
 
-    plot.warm_up()
+        plot.warm_up()
+    except Exception:
+        pass
 
 
 def draw_in_worker(directory: str, inputs: FigureInputs) -> dict[str, Any]:
