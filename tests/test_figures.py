@@ -90,17 +90,30 @@ def test_the_figure_worker_draws_the_same_pixels(beam, drawn_here, tmp_path) -> 
     assert processes and not any(p.is_alive() for p in processes)  # ended with the figures
 
 
-def test_the_worker_gets_only_what_the_figures_read(beam) -> None:
+def test_the_worker_gets_only_what_the_figures_read(beam, tmp_path) -> None:
+    """No probe fields, no Model; and nothing whose unpickling imports the solver stack
+    (fem.pipeline, scipy: a second of the worker's time after the job arrives)."""
+    import subprocess
+    import sys
+
     inputs = figure_inputs(beam)
-    assert inputs.harmonic.probe_fields == {} and inputs.harmonic.probe_states == {}
-    assert beam.harmonic.probe_fields and beam.harmonic.probe_states
+    assert not hasattr(inputs.harmonic, "probe_fields")
     np.testing.assert_array_equal(inputs.harmonic.freq_hz, beam.harmonic.freq_hz)
+    assert inputs.harmonic.calibration is beam.harmonic.calibration
     np.testing.assert_array_equal(inputs.modal_hz, beam.modal.frequencies_hz)
     assert inputs.band_hz == (0.1, 40.0)
     assert inputs.gyro_range_deg_s == pytest.approx(250.0, rel=1e-12)
     assert inputs.frequency_axis == "log"
-    sent = len(pickle.dumps(inputs))
-    assert sent < 200_000 and sent < len(pickle.dumps(beam.harmonic))
+    sent = pickle.dumps(inputs)
+    assert len(sent) < 200_000
+    (tmp_path / "inputs.pkl").write_bytes(sent)
+    code = (
+        "import pickle, sys; pickle.loads(open(sys.argv[1], 'rb').read()); "
+        "print(sorted(m for m in ('fem.pipeline', 'scipy', 'numba') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "inputs.pkl")],
+                         capture_output=True, text=True, check=True).stdout  # fmt: skip
+    assert out.strip() == "[]"
 
 
 def _crashing(monkeypatch, bomb) -> None:

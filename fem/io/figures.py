@@ -5,13 +5,14 @@
 figures (``output.plots`` and a harmonic section): its ``import matplotlib`` and a small
 warm-up figure (fonts, the mathtext parser) overlap the meshing and solving in the parent.
 Once ``analyse`` has returned, :func:`fem.io.outputs.write_outputs` sends
-:class:`FigureInputs`, only what the figures read (tens of kB: the harmonic result
-without its probe fields, the natural frequencies, the sensor's band and range, the
-frequency axis), and the worker draws into the results (staging) directory while the
-parent writes the tables and VTU files and the renderer draws the modes; report.html,
-which holds the figures, is written after :meth:`FigureDrawing.collect`. A worker that
-crashed or timed out is one warning line and the parent draws the figures itself: the
-same pixels either way. A case without figures starts no worker.
+:class:`FigureInputs`, only what the figures read (tens of kB: the harmonic curves, the
+natural frequencies, the sensor's band and range, the frequency axis, in types whose
+modules the worker imports in milliseconds), and the worker draws into the results
+(staging) directory while the parent writes the tables and VTU files and the renderer
+draws the modes; report.html, which holds the figures, is written after
+:meth:`FigureDrawing.collect`. A worker that crashed or timed out is one warning line and
+the parent draws the figures itself: the same pixels either way. A case without figures
+starts no worker.
 """
 
 from __future__ import annotations
@@ -27,18 +28,41 @@ import numpy as np
 
 from fem.constants import RAD_TO_DEG
 from fem.io.render_pool import WarmWorker, worker_times
+from fem.sensor import BandStats, Calibration, Sensitivity
 
 Echo = Callable[[str], None]
 
 
 @dataclasses.dataclass(frozen=True)
+class HarmonicCurves:
+    """The fields of a harmonic result (:class:`fem.pipeline.HarmonicResult`) that the
+    figures draw, under the same names; not its probes' whole-model fields. Unpickling a
+    HarmonicResult would import :mod:`fem.pipeline`, and with it the solver stack (about
+    a second, in the worker, on the critical path); this imports :mod:`fem.sensor`."""
+
+    method: str
+    damping_note: str
+    freq_hz: np.ndarray
+    levels: np.ndarray  # m/s^2
+    tip_per_accel: np.ndarray  # complex, m per m/s^2
+    theta_per_accel: np.ndarray  # complex, rad per m/s^2
+    sensitivity: Sensitivity
+    bode: Sensitivity
+    band: BandStats
+    calibration: Calibration
+
+    @classmethod
+    def of(cls, harmonic) -> HarmonicCurves:
+        return cls(**{f.name: getattr(harmonic, f.name) for f in dataclasses.fields(cls)})
+
+
+@dataclasses.dataclass(frozen=True)
 class FigureInputs:
-    """Everything :func:`fem.plot.draw` reads: the harmonic result (its probe fields and
-    probe states left out: whole-model arrays no figure shows), the natural frequencies
-    (Hz), the sensor's band (Hz) and the gyroscope's range (deg/s), and
+    """Everything :func:`fem.plot.draw` reads: the harmonic curves, the natural
+    frequencies (Hz), the sensor's band (Hz) and the gyroscope's range (deg/s), and
     ``output.frequency_axis``."""
 
-    harmonic: Any  # fem.pipeline.HarmonicResult
+    harmonic: HarmonicCurves
     modal_hz: np.ndarray
     band_hz: tuple[float, float]
     gyro_range_deg_s: float
@@ -49,7 +73,7 @@ def figure_inputs(analysis) -> FigureInputs:
     """The :class:`FigureInputs` of a harmonic run's ``Analysis``."""
     case = analysis.case
     return FigureInputs(
-        harmonic=dataclasses.replace(analysis.harmonic, probe_fields={}, probe_states={}),
+        harmonic=HarmonicCurves.of(analysis.harmonic),
         modal_hz=np.asarray(analysis.modal.frequencies_hz, float),
         band_hz=tuple(float(f) for f in case.sensor.band_hz),
         gyro_range_deg_s=float(case.sensor.gyro_range * RAD_TO_DEG),
