@@ -209,6 +209,26 @@ main(["run", sys.argv[2], "--out", sys.argv[1] + "/r", *sum((["--set", kv]
 sys.stdout.write(f"{time.perf_counter() - t0}\\n"); sys.stdout.flush()
 os._exit(0)
 """
+_OUTPUT = """
+import sys, tempfile, time
+from fem.case import load_case
+from fem.io.figures import FigureDrawing
+from fem.io.outputs import write_outputs
+from fem.io.render_pool import _ready
+from fem.io.renders import ModeRenderings
+from fem.pipeline import analyse
+OFF
+case = load_case(sys.argv[2], sys.argv[3:])
+renderings, figures = ModeRenderings.start(case), FigureDrawing.start(case)
+an = analyse(case)
+for worker in (renderings.pool, figures and figures.worker):
+    if worker:
+        worker._executor.submit(_ready).result()  # warm: the solve's overlap left out
+t0 = time.perf_counter()
+write_outputs(an, tempfile.mkdtemp(dir=sys.argv[1]), "0" * 64, renderings=renderings,
+              figures=figures)
+print(time.perf_counter() - t0)
+"""
 _UNITS = """
 import sys, time
 t0 = time.perf_counter()
@@ -290,6 +310,9 @@ OPTIMISATIONS: dict[str, tuple[str, str, str]] = {
     ),
     "figures drawn by a warm worker in parallel, the whole run (fem/io/figures.py)": (
         _RUN, "", "figures.FigureDrawing.start = classmethod(lambda cls, *a, **k: None)",
+    ),
+    "figures drawn by a warm worker in parallel, write_outputs (fem/io/figures.py)": (
+        _OUTPUT, "", "FigureDrawing.start = classmethod(lambda cls, *a, **k: None)",
     ),
 }  # fmt: skip
 
