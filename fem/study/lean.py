@@ -16,11 +16,16 @@ What :func:`fem.pipeline.analyse` does and this does not:
 * a new ordering and symbolic factorization per design: designs with the same mesh
   topology (the same sparsity pattern of K) reuse the previous design's (PARDISO phase
   11 kept, phase 22 only; :func:`fem.solve.linalg.factorize` ``reuse=``);
+* the clamping base factored per design: designs whose base stiffness is bit-identical
+  (the same geometry.base, base material, strip width and thickness, mesh) reuse the
+  base's condensed factorization, so a design factors only its strip's Schur complement
+  (:mod:`fem.solve.substructure`; exact: the same K x = f solved by block elimination);
 * mesh warnings, probes (``mode_k`` probes need those modes), the Bode grid.
 
-The factorization kept for the next design lives in this process (:data:`WARM`), so a
-Dask worker or the serial loop that runs many designs pays for the symbolic phase once
-per topology.
+The factorization kept for the next design and the condensed bases live in this process
+(:data:`WARM`), so a Dask worker or the serial loop that runs many designs pays for the
+symbolic phase once per topology and for the base once per base (designs grouped by
+:func:`fem.solve.substructure.base_key` land on the same worker).
 """
 
 from __future__ import annotations
@@ -40,6 +45,7 @@ from fem.pipeline import Analysis, harmonic_sweep, static_result
 from fem.resources import check_mesh_size
 from fem.solve.linalg import Factorization, factorize
 from fem.solve.modal import solve_modal
+from fem.solve.substructure import BaseCache, base_split, condensed_factorization
 
 KEEP_FACTORS = 2
 """Factorizations kept per process for reuse (one per recent matrix size)."""
@@ -47,12 +53,15 @@ KEEP_FACTORS = 2
 
 @dataclass
 class Warm:
-    """What a process keeps between designs: recent factorizations by matrix size, and
-    whether the optimisations are on (benchmarks switch them off one by one)."""
+    """What a process keeps between designs: recent factorizations by matrix size, the
+    condensed bases (:class:`fem.solve.substructure.BaseCache`), and whether the
+    optimisations are on (benchmarks switch them off one by one)."""
 
     factors: OrderedDict[int, Factorization] = field(default_factory=OrderedDict)
+    bases: BaseCache = field(default_factory=BaseCache)
     reuse_symbolic: bool = True
     static_start: bool = True
+    condense_base: bool = True
 
     def take(self, n: int) -> Factorization | None:
         return self.factors.pop(n, None) if self.reuse_symbolic else None
@@ -74,6 +83,23 @@ def lanczos_vectors(n_modes: int) -> int:
     return 3 if n_modes == 1 else max(2 * n_modes + 2, 8)
 
 
+def _factor_stiffness(model, warm: Warm) -> tuple[Factorization, Factorization, int]:
+    """K's factorization, the sparse factor to keep for the next design's symbolic
+    reuse and its size: through the condensed base when the model has one (the strip's factor is
+    kept), else K's own."""
+    split = base_split(model) if warm.condense_base else None
+    if split is not None:
+        n_strip = split.rest.size
+        try:
+            lu = condensed_factorization(model.K, split, warm.bases, reuse=warm.take(n_strip))
+        except SolverError:
+            lu = None  # factored whole below, which says what is wrong in its words
+        if lu is not None:
+            return lu, lu.strip, n_strip
+    lu = factorize(model.K, symmetric=True, definite=True, reuse=warm.take(model.n_dofs))
+    return lu, lu, model.n_dofs
+
+
 def lean_analysis(case: Case, n_modes: int = 1, warm: Warm = WARM) -> Analysis:
     """An :class:`~fem.pipeline.Analysis` with ``n_modes`` modes, the 1 G static load and
     (when the case has a harmonic section) the band, calibration and max jerk by modal
@@ -84,7 +110,7 @@ def lean_analysis(case: Case, n_modes: int = 1, warm: Warm = WARM) -> Analysis:
     if n_modes > n:
         raise ModelError(f"{n_modes} modes are too many for a model with {n} free DOFs.")
     try:
-        lu = factorize(model.K, symmetric=True, definite=True, reuse=warm.take(n))
+        lu, kept, n_kept = _factor_stiffness(model, warm)
     except SolverError:
         raise ModelError(
             "the model is not fully constrained (its stiffness matrix is singular); fix "
@@ -101,7 +127,7 @@ def lean_analysis(case: Case, n_modes: int = 1, warm: Warm = WARM) -> Analysis:
         model.K, model.M, n_modes, model.influence, model.total_mass, 0.0, "auto", 1e-12, lu,
         start=start, ncv=ncv,
     )  # fmt: skip
-    warm.keep(n, lu)
+    warm.keep(n_kept, kept)
     static = static_result(case, model, static_unit)
     harmonic = None
     if case.harmonic is not None:
