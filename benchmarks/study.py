@@ -22,7 +22,10 @@ may be loaded: read the ratios):
    20; the symbolic factorization reused across designs of one topology (PARDISO phase
    11 once; needs ``MKL_NUM_THREADS=1``, which this script sets, as the workers have);
    warm workers (imports and numba kernels once) against a fresh process per design;
-   Dask workers against one process.
+   Dask workers against one process; the clamping base condensed once per base and
+   reused (fem.solve.substructure) against K factored whole, over the Table 1 designs
+   in file order and grouped by ``base_key``, and over ``--base-designs`` designs of
+   cases/sweep-1000.yaml that share one base (``--base-designs 0`` skips these rows).
 """
 
 from __future__ import annotations
@@ -170,6 +173,44 @@ def _cli_study(workers: int, mesh_size: str, source: Path = REPO) -> float:
         return time.perf_counter() - t0
 
 
+def _base_rows(cases, args, ab, lean_on) -> dict:
+    """The condensed base (fem.solve.substructure) against K factored whole, per hex20
+    design: Table 1 in file order (a new base every design: each is condensed when seen
+    again), the same designs grouped by ``base_key`` (what a runner should do), and
+    designs of sweep-1000 that share one base."""
+    from fem.solve.substructure import base_key
+    from fem.study import load_study, tasks_of
+    from fem.study.lean import WARM
+    from fem.study.placeholders import case_with
+
+    out = {}
+    grouped = sorted(cases, key=base_key)
+    for name, cs in (("file order", cases), ("grouped by base_key", grouped)):
+        plain, condensed = ab(lean_on(cs, condense_base=False), lean_on(cs))
+        stats = f"{WARM.bases.builds} bases condensed, {WARM.bases.hits} reused"
+        print(_row(f"base condensed: table1 {name}", plain, condensed,
+                   f"({len(cs)} designs, {stats})"), flush=True)  # fmt: skip
+        out[f"base_{name.split()[0]}_s"] = (plain, condensed)
+    sweep = load_study(REPO / "cases" / "sweep-1000.yaml")
+    first = None
+    same_base = []
+    for t in tasks_of(sweep):
+        c = case_with(sweep.base_raw, list(t.overrides) + [f"mesh.size={args.mesh_size}"])
+        first = first or base_key(c)
+        if base_key(c) == first:
+            same_base.append(c)
+        if len(same_base) == args.base_designs:
+            break
+    plain, condensed = ab(lean_on(same_base, condense_base=False), lean_on(same_base))
+    mb = WARM.bases.nbytes / 2**20 / max(len(WARM.bases.bases), 1)
+    print(_row("base condensed: sweep-1000 designs of one base", plain, condensed,
+               f"({len(same_base)} designs, {WARM.bases.builds} condensed, {mb:.0f} MiB "
+               "per base kept)"), flush=True)  # fmt: skip
+    out["base_sweep_s"] = (plain, condensed)
+    out["base_mib"] = mb
+    return out
+
+
 def _row(name: str, without: float, with_: float, note: str = "") -> str:
     return f"{name:<52} {without:>9.3f} {with_:>9.3f} {without / with_:>7.2f}x  {note}"
 
@@ -181,6 +222,10 @@ def main(argv=None) -> int:
     ap.add_argument("--ccx-designs", type=int, default=6, help="designs ccx runs (first N)")
     ap.add_argument("--mesh-size", default="1 mm")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument(
+        "--base-designs", type=int, default=12,
+        help="sweep-1000 designs of one base for the condensed-base row (0: no base rows)",
+    )  # fmt: skip
     ap.add_argument(
         "--before", type=Path, default=None, metavar="DIR",
         help="a source tree of jerkfem before this work (git archive 4d884e0 | tar -x -C "
@@ -274,6 +319,7 @@ def main(argv=None) -> int:
             for name, value in switches.items():
                 setattr(WARM, name, value)
             WARM.factors.clear()
+            WARM.bases.clear()
             try:
                 return _per_design(_lean, cs)
             finally:
@@ -297,6 +343,8 @@ def main(argv=None) -> int:
                                                       f"mesh.size={args.mesh_size}"]  # fmt: skip
     cold, warm1 = ab(lambda: _cold_design(overrides), lean_on(cases[:1]))
     print(_row("warm worker (imports, kernels once) vs a process each", cold, warm1), flush=True)
+    if args.base_designs:
+        results.update(_base_rows(cases, args, ab, lean_on))
     cluster = local_cluster(args.workers)
     client = Client(cluster)
     try:

@@ -255,8 +255,10 @@ class BaseCache:
             self.bases.popitem(last=False)
 
     def clear(self) -> None:
+        """Forget every base, sighting and count."""
         self.bases.clear()
         self.seen.clear()
+        self.hits = self.misses = self.builds = 0
 
     @property
     def nbytes(self) -> int:
