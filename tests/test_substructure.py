@@ -214,6 +214,13 @@ def test_a_base_is_condensed_when_seen_again_and_the_cache_is_bounded():
     assert condensed_factorization(models[2].K, splits[2], cache) is None  # a new base
     assert condensed_factorization(models[2].K, splits[2], cache) is not None
     assert len(cache.bases) == 1 and cache.nbytes > lu.base.S.nbytes
+    # the first base (reused before it was dropped) is condensed again; the second,
+    # dropped unused, never again: designs cycling through more bases than are kept
+    assert condensed_factorization(models[0].K, splits[0], cache) is not None
+    assert cache.builds == 3
+    for _ in range(2):
+        assert condensed_factorization(models[2].K, splits[2], cache) is None
+    assert cache.builds == 3
 
 
 def test_models_without_a_base_to_condense_fall_back_to_the_plain_factorization():

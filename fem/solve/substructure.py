@@ -162,6 +162,7 @@ class CondensedBase:
     S: np.ndarray
     W: np.ndarray | None = None
     W_rows: np.ndarray | None = None
+    uses: int = 0  # designs that reused it (BaseCache)
 
     @property
     def key(self) -> tuple:
@@ -217,13 +218,14 @@ class BaseCache:
     A base is condensed the ``build_after + 1``-th time its fingerprint is seen (default:
     the second), so designs whose base never recurs cost what they did (K factored
     whole) and a recurring base pays for its condensation once; ``build_after=0``
-    condenses at once. ``hits`` / ``misses`` / ``builds`` count for benchmarks and
-    tests."""
+    condenses at once. A base dropped before any design reused it is not condensed
+    again (designs that cycle through more bases than are kept would otherwise condense
+    every time). ``hits`` / ``misses`` / ``builds`` count for benchmarks and tests."""
 
     keep: int = KEEP_BASES
     build_after: int = 1
     bases: OrderedDict[tuple, CondensedBase] = field(default_factory=OrderedDict)
-    seen: OrderedDict[tuple, int] = field(default_factory=OrderedDict)
+    seen: OrderedDict[tuple, int] = field(default_factory=OrderedDict)  # -1: never again
     hits: int = 0
     misses: int = 0
     builds: int = 0
@@ -235,6 +237,7 @@ class BaseCache:
             self.misses += 1
             return None
         self.hits += 1
+        base.uses += 1
         self.bases.move_to_end(key)
         return base
 
@@ -242,17 +245,19 @@ class BaseCache:
         """Count a sighting of a base not kept; True when it should be condensed now."""
         key = fingerprint(rows)
         count = self.seen.pop(key, 0)
-        self.seen[key] = count + 1
+        self.seen[key] = count if count < 0 else count + 1
         while len(self.seen) > SEEN_BASES:
             self.seen.popitem(last=False)
-        return count >= self.build_after and self.keep > 0
+        return 0 <= self.build_after <= count and self.keep > 0
 
     def put(self, base: CondensedBase) -> None:
         self.builds += 1
         self.bases[base.key] = base
         self.bases.move_to_end(base.key)
         while len(self.bases) > self.keep:
-            self.bases.popitem(last=False)
+            key, dropped = self.bases.popitem(last=False)
+            if dropped.uses == 0:
+                self.seen[key] = -1
 
     def clear(self) -> None:
         """Forget every base, sighting and count."""
