@@ -145,6 +145,19 @@ def test_condensed_solve_is_the_monolithic_solve(name):
     assert np.linalg.norm(lu_c.solve(F[:, 2]) - x_c[:, 2]) <= 1e-12 * norm[2]
 
 
+def test_the_condensed_solve_without_half_solves(monkeypatch):
+    """A backend without half solves (SuperLU): S_ii by whole solves, X_bi x_i by a
+    second solve; the same answer."""
+    model = model_of(DESIGNS["short thick"])
+    K = model.K.tocsr()
+    f = np.random.default_rng(2).standard_normal((K.shape[0], 2))
+    exact = factorize(K, backend="pardiso", symmetric=True, definite=True).solve(f)
+    monkeypatch.setenv("JERKFEM_LINEAR_SOLVER", "superlu")
+    lu = condensed(model)
+    assert lu.base.W is None and lu.strip.backend == "superlu"
+    assert np.linalg.norm(lu.solve(f) - exact) <= 1e-9 * np.linalg.norm(exact)
+
+
 def test_pardiso_half_solves_split_a_solve():
     K = model_of(DESIGNS["short thick"]).K.tocsr()
     lu = factorize(K, backend="pardiso", symmetric=True, definite=True)

@@ -28,10 +28,12 @@ and a dense interface block; measured in benchmarks/study.py).
 
 ``S_ii`` comes from half solves with the Cholesky factor ``P K_bb P^T = L L^T``:
 ``W = L^-1 P K_bi`` (PARDISO phase 331, the ``n_i`` columns at once), ``S_ii = W^T W``
-on W's nonzero rows (about a third of them at 1 mm), and ``X_bi x_i = P^T L^-T (W x_i)``
-(phase 333) in each solve. Measured at 1 mm (15,432 base DOFs, 309 interface DOFs,
-one thread): the forward half 0.52 s and the product 0.10 s against 1.19 s for the 309
-whole solves of ``X_bi``; PARDISO's own Schur complement (``iparm[35]``) is no cheaper
+on W's nonzero rows (about a third of them at 1 mm); a solve is then
+``z = L^-1 P f_b``, ``x_r = A^-1 (f_r - E_i W^T z)``, ``x_b = P^T L^-T (z - W x_i)``:
+the base's share is one forward and one backward half, as in one solve with K_bb.
+Measured at 1 mm (15,432 base DOFs, 309 interface DOFs, one thread, loaded machine):
+the forward half 0.52 s and the product 0.10 s against 1.19 s for the 309 whole solves
+of ``X_bi``; PARDISO's own Schur complement (``iparm[35]``) is no cheaper
 (analysis 0.38 s and factorization 0.30 s without VBSR, and it still needs ``K_bb``'s
 factor for the solves), and with VBSR (``iparm[36] = -80``) it crashes MKL 2025.
 """
@@ -169,12 +171,8 @@ class CondensedBase:
         return fingerprint(self.rows)
 
     def times_X(self, x_i: np.ndarray) -> np.ndarray:
-        """``X_bi x_i = K_bb^-1 K_bi x_i`` for (n_i,) or (n_i, m) ``x_i``."""
-        if self.W is None:
-            return np.asarray(self.lu.solve(self.K_ib.T @ x_i))
-        y = np.zeros((self.rows.shape[0],) + x_i.shape[1:])
-        y[self.W_rows] = self.W @ x_i
-        return np.asarray(self.lu.backward(y))
+        """``X_bi x_i = K_bb^-1 K_bi x_i`` by a solve (the path without half solves)."""
+        return np.asarray(self.lu.solve(self.K_ib.T @ x_i))
 
     @property
     def nbytes(self) -> int:
@@ -271,9 +269,11 @@ class BaseCache:
 
 
 class CondensedFactorization:
-    """Solves ``K x = f`` through the condensed base (module docstring): one solve with
-    ``K_bb``, one with the strip's Schur complement ``A``, one product with ``X_bi``.
-    ``solve`` takes (n,) or (n, m) right-hand sides, like the backends' factorizations."""
+    """Solves ``K x = f`` through the condensed base (module docstring): with half solves
+    ``z = L^-1 P f_b``, ``x_r = A^-1 (f_r - E_i W^T z)``, ``x_b = P^T L^-T (z - W x_i)``
+    (the base's work is one solve's); otherwise a solve with ``K_bb``, one with ``A``,
+    and a second solve for ``X_bi x_i``. ``solve`` takes (n,) or (n, m) right-hand
+    sides, like the backends' factorizations."""
 
     def __init__(self, split: BaseSplit, base: CondensedBase, strip: Factorization):
         self.split = split
@@ -291,13 +291,20 @@ class CondensedFactorization:
         split, base = self.split, self.base
         r = split.rest
         n_i = split.interface.size
-        y_b = np.asarray(base.lu.solve(f[split.base]))
         g = np.array(f[r], dtype=float)
-        g[:n_i] -= base.K_ib @ y_b
-        x_r = np.asarray(self.strip.solve(g))
         x = np.empty(f.shape, dtype=float)
+        if base.W is not None:  # the base's work is one forward and one backward half
+            z = np.asarray(base.lu.forward(f[split.base]))  # L^-1 P f_b
+            g[:n_i] -= base.W.T @ z[base.W_rows]  # K_ib K_bb^-1 f_b = W^T z
+            x_r = np.asarray(self.strip.solve(g))
+            z[base.W_rows] -= base.W @ x_r[:n_i]
+            x[split.base] = base.lu.backward(z)  # K_bb^-1 (f_b - K_bi x_i)
+        else:
+            y_b = np.asarray(base.lu.solve(f[split.base]))
+            g[:n_i] -= base.K_ib @ y_b
+            x_r = np.asarray(self.strip.solve(g))
+            x[split.base] = y_b - base.times_X(x_r[:n_i])
         x[r] = x_r
-        x[split.base] = y_b - base.times_X(x_r[:n_i])
         return x
 
 
