@@ -24,7 +24,8 @@ from fem.solve.substructure import (
     condensed_factorization,
     same_matrix,
 )
-from fem.study.evaluation import _lookup, _steps
+from fem.study import load_study, tasks_of
+from fem.study.evaluation import _lookup, _steps, design_base_key
 from fem.study.lean import Warm, _factor_stiffness, lean_analysis
 
 CASES = Path(__file__).resolve().parents[1] / "cases"
@@ -318,6 +319,12 @@ def test_base_key_groups_the_designs_that_share_a_base():
         "base_material={name: aluminium-6061-t6}",
     ):
         assert key(other) != same, other
+    # a study's designs as the runners hold them (base mapping + overrides)
+    study = load_study(CASES / "sweep-1000.yaml")
+    keys = [design_base_key(study.base_raw, t.overrides) for t in tasks_of(study)[:120]]
+    assert len(set(keys)) == 25 and keys[:4] == [keys[0]] * 4 and keys[100] == keys[0]
+    assert design_base_key(study.base_raw, None) == ""
+    assert design_base_key(study.base_raw, ["geometry.cantilever.width=-1 mm"]) == ""
     # equal keys: bit-identical bases (reused), whatever the strip's length
     cache = BaseCache(build_after=0)
     for o in (design(30.0), design(44.0, 20.0, 0.5, "point_mass.mass=2 g")):

@@ -168,6 +168,22 @@ def run_design(
     return row
 
 
+def design_base_key(base: str | Path | Mapping, overrides: Sequence[str] | None) -> str:
+    """The :func:`fem.solve.substructure.base_key` of a design given as
+    :func:`run_design` takes it (``""`` when its case does not load: that design fails
+    in its row anyway). Runners sort designs by it (stably) so that designs sharing a
+    clamping base run one after another in one worker, which then factors the base once
+    (:mod:`fem.solve.substructure`)."""
+    from fem.solve.substructure import base_key
+
+    if overrides is None:
+        return ""
+    try:
+        return base_key(case_with(base, overrides))
+    except Exception:  # noqa: BLE001 - reported by run_design in the row
+        return ""
+
+
 # --------------------------------------------------------------------------- summary keys
 
 #: summary sections (dotted prefixes) :func:`fem.study.lean.lean_analysis` answers exactly
