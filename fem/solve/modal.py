@@ -40,9 +40,10 @@ class ModalResult:
 
 
 def default_shift(K: sp.spmatrix, M: sp.spmatrix) -> float:
-    """A small negative shift: safely below zero so free-free systems factor, but large
-    enough to keep K - sigma M well conditioned (1e-10 of the typical element frequency
-    squared, estimated from the diagonals)."""
+    """A small negative shift, for a singular K (see :func:`factor_shifted`): safely below
+    zero so free-free systems factor, but large enough to keep K - sigma M well
+    conditioned (1e-10 of the typical element frequency squared, estimated from the
+    diagonals)."""
     kd = K.diagonal()
     md = M.diagonal()
     ok = md > 0
@@ -65,12 +66,28 @@ def factor_shifted(
 ) -> tuple[Factorization, float]:
     """Factor K - sigma M, moving sigma off an eigenvalue if it lands on one.
 
+    Without a ``shift``, sigma = 0 is tried first: a supported model's K is positive
+    definite, and its Cholesky factor then serves the static solve directly (one
+    triangular solve, exact) as well as the shift-invert eigen solve, whose lowest modes
+    converge as fast as with a shift just below zero. Only a singular K (a free or
+    under-constrained model) falls back to :func:`default_shift` (the eigen solve then
+    finds the rigid-body modes, which the pipeline reports).
+
     A mass matrix with a low-rank term (:class:`fem.solve.lowrank.SparsePlusLowRank`)
-    is factored as its sparse part plus a Woodbury correction."""
-    sigma = default_shift(K, M) if shift is None else float(shift)
+    is factored as its sparse part plus a Woodbury correction (none at sigma = 0)."""
     S, U, d = split(M)
+    if shift is None:
+        try:
+            return factorize_sum(sp.csr_matrix(K), None, None, backend=backend, definite=True), 0.0
+        except SolverError:
+            sigma = default_shift(K, M)
+    else:
+        sigma = float(shift)
     for _attempt in range(4):
         try:
+            if sigma == 0.0:
+                return factorize_sum(sp.csr_matrix(K), None, None, backend=backend,
+                                     definite=True), sigma  # fmt: skip
             A = (K - sigma * S).tocsr()  # each backend converts only if it must
             c = None if U is None else -sigma * d
             return factorize_sum(A, U, c, backend=backend, definite=sigma < 0), sigma
@@ -80,6 +97,28 @@ def factor_shifted(
         "could not factor K - sigma M at any shift tried; the model is singular "
         "(check supports and couplings)."
     )
+
+
+def _symmetric_shift_invert(
+    M, sigma: float, n_modes: int, halves, tol: float, ncv: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n_modes`` eigenpairs nearest above ``sigma`` from the Cholesky factor of
+    K - sigma M = P^T L L^T P by ARPACK's standard symmetric mode on
+    C = L^-1 P M P^T L^-T (eigenvalues 1 / (lambda - sigma), eigenvectors L^T P phi).
+
+    The same Krylov space and the same number of solves as the generalized shift-invert
+    mode (each C product is a forward and a backward substitution, i.e. one solve, and one
+    M product), but ARPACK needs no M products of its own for the M-inner products: 21
+    instead of 61 M products for six modes (0.5 s at 0.5 mm; ``benchmarks/peers.py
+    --whole-run``)."""
+    lower, upper = halves
+    n = M.shape[0]
+    op = spla.LinearOperator((n, n), matvec=lambda y: lower(M @ upper(y)), dtype=float)
+    theta, Y = spla.eigsh(
+        op, k=n_modes, which="LA", tol=tol, ncv=ncv,
+        v0=np.random.default_rng(0).standard_normal(n),
+    )  # fmt: skip
+    return sigma + 1.0 / theta, upper(Y)
 
 
 def solve_modal(
@@ -95,7 +134,7 @@ def solve_modal(
     start: np.ndarray | None = None,
     ncv: int | None = None,
 ) -> ModalResult:
-    """The ``n_modes`` modes nearest ``shift`` (default: just below zero, i.e. the lowest).
+    """The ``n_modes`` modes nearest ``shift`` (default: zero, i.e. the lowest).
 
     ``influence`` (n_reduced, 3) holds ``T^T M_full r_d``; ``total_mass`` the model mass.
     A shift that lands on an eigenvalue is moved by 1% of its size and retried. A
@@ -114,17 +153,22 @@ def solve_modal(
         factorization, sigma = factor_shifted(K, M, shift, backend)
     else:
         sigma = float(shift)
+    halves = getattr(factorization, "cholesky_halves", None)
+    ncv = min(n - 1, ncv or max(2 * n_modes + 1, 20))  # 21 solves for 6 modes
     if n <= DENSE_LIMIT:
         vals, vecs = _dense_modes(K, M, sigma, n_modes)
     else:
-        op = spla.LinearOperator((n, n), matvec=factorization.solve, dtype=float)
         try:
             with single_threaded_blas():
-                vals, vecs = spla.eigsh(
-                    K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
-                    ncv=min(n - 1, ncv or max(2 * n_modes + 1, 20)),  # 21 solves, 6 modes
-                    v0=np.random.default_rng(0).standard_normal(n) if start is None else start,
-                )  # fmt: skip
+                if halves is not None and start is None:
+                    vals, vecs = _symmetric_shift_invert(M, sigma, n_modes, halves, tol, ncv)
+                else:
+                    op = spla.LinearOperator((n, n), matvec=factorization.solve, dtype=float)
+                    v0 = np.random.default_rng(0).standard_normal(n) if start is None else start
+                    vals, vecs = spla.eigsh(
+                        K, k=n_modes, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol,
+                        ncv=ncv, v0=v0,
+                    )  # fmt: skip
         except spla.ArpackNoConvergence as exc:
             raise SolverError(
                 f"the eigen solver did not converge ({len(exc.eigenvalues)} of {n_modes} "
