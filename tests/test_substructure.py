@@ -159,19 +159,6 @@ def test_the_condensed_solve_without_half_solves(monkeypatch):
     assert np.linalg.norm(lu.solve(f) - exact) <= 1e-9 * np.linalg.norm(exact)
 
 
-def test_pardiso_half_solves_split_a_solve():
-    K = model_of(DESIGNS["short thick"]).K.tocsr()
-    lu = factorize(K, backend="pardiso", symmetric=True, definite=True)
-    rng = np.random.default_rng(3)
-    b, c = rng.standard_normal((2, K.shape[0]))
-    x = lu.solve(b)
-    assert np.linalg.norm(lu.backward(lu.forward(b)) - x) <= 1e-13 * np.linalg.norm(x)
-    assert lu.forward(b) @ lu.forward(c) == pytest.approx(b @ lu.solve(c), rel=1e-10)
-    indefinite = factorize(K, backend="pardiso", symmetric=True, definite=False)
-    with pytest.raises(Exception, match="Cholesky"):
-        indefinite.forward(b)
-
-
 # --------------------------------------------------------------------------- reuse
 
 

@@ -271,28 +271,6 @@ class PardisoFactorization:
                 lib.MKL_Set_Num_Threads_Local(previous)
         return x.reshape(shape)
 
-    def forward(self, b: np.ndarray) -> np.ndarray:
-        """``W = L^-1 P b`` for the Cholesky factor P A P^T = L L^T (real SPD only;
-        phase 331), so that ``b^T A^-1 c = W(b)^T W(c)``; :meth:`backward` is the other
-        half of a solve. Used for Schur complements (:mod:`fem.solve.substructure`)."""
-        return self._half_solve(331, b)
-
-    def backward(self, y: np.ndarray) -> np.ndarray:
-        """``P^T L^-T y`` (phase 333): ``backward(forward(b)) == solve(b)``."""
-        return self._half_solve(333, y)
-
-    def _half_solve(self, phase: int, b: np.ndarray) -> np.ndarray:
-        if self.mtype != 2:
-            raise SolverError("a half solve needs a Cholesky factorization (real SPD).")
-        b = np.asarray(b, dtype=np.float64)
-        if b.shape[0] != self.n:
-            raise ValueError(f"right-hand side has {b.shape[0]} rows, the matrix {self.n}.")
-        nrhs = 1 if b.ndim == 1 else int(np.prod(b.shape[1:]))
-        bb = np.asfortranarray(b.reshape(self.n, nrhs))
-        x = np.empty_like(bb, order="F")
-        self._call(phase, bb, x, nrhs)
-        return x.reshape(b.shape)
-
     def free(self) -> None:
         """Release PARDISO's memory now (also done when the object is collected)."""
         if self._finalizer is not None:

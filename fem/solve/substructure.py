@@ -43,6 +43,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -153,10 +154,10 @@ class CondensedBase:
     """What a base contributes to every design that has it: its rows ``[K_bb K_bi]``
     (sparse: the content reuse is decided on), ``K_bb``'s factor, ``K_ib`` (sparse,
     n_i x n_b) and ``S_ii = K_ib K_bb^-1 K_bi`` (dense, symmetric). With a Cholesky
-    factor that offers half solves (PARDISO: ``P K_bb P^T = L L^T``), ``W = L^-1 P
-    K_bi`` is kept on its nonzero rows ``W_rows`` (about a third at 1 mm), ``S_ii =
-    W^T W`` and ``K_bb^-1 K_bi x_i = P^T L^-T (W x_i)`` (one backward half solve);
-    otherwise ``W`` is None and that product is a second solve."""
+    factor that offers half solves (PARDISO's ``cholesky_halves``, ``P K_bb P^T = L
+    L^T``: ``lower``, ``upper``), ``W = L^-1 P K_bi`` on its nonzero rows ``W_rows``
+    (about a third at 1 mm) and ``S_ii = W^T W``; otherwise ``W`` is None and
+    ``X_bi x_i`` is a second solve (:meth:`times_X`)."""
 
     rows: sp.csr_matrix
     lu: Factorization
@@ -164,6 +165,8 @@ class CondensedBase:
     S: np.ndarray
     W: np.ndarray | None = None
     W_rows: np.ndarray | None = None
+    lower: Callable[[np.ndarray], np.ndarray] | None = None  # b -> L^-1 P b
+    upper: Callable[[np.ndarray], np.ndarray] | None = None  # y -> P^T L^-T y
     uses: int = 0  # designs that reused it (BaseCache)
 
     @property
@@ -294,11 +297,11 @@ class CondensedFactorization:
         g = np.array(f[r], dtype=float)
         x = np.empty(f.shape, dtype=float)
         if base.W is not None:  # the base's work is one forward and one backward half
-            z = np.asarray(base.lu.forward(f[split.base]))  # L^-1 P f_b
+            z = np.asarray(base.lower(f[split.base]))  # L^-1 P f_b
             g[:n_i] -= base.W.T @ z[base.W_rows]  # K_ib K_bb^-1 f_b = W^T z
             x_r = np.asarray(self.strip.solve(g))
             z[base.W_rows] -= base.W @ x_r[:n_i]
-            x[split.base] = base.lu.backward(z)  # K_bb^-1 (f_b - K_bi x_i)
+            x[split.base] = base.upper(z)  # K_bb^-1 (f_b - K_bi x_i)
         else:
             y_b = np.asarray(base.lu.solve(f[split.base]))
             g[:n_i] -= base.K_ib @ y_b
@@ -360,12 +363,14 @@ def condense_base(K_base: sp.csr_matrix, n_b: int, n_i: int) -> CondensedBase:
     K_bi = np.asfortranarray(K_base[:, n_b : n_b + n_i].toarray())
     K_ib = sp.csr_matrix(K_bi.T)
     lu = factorize(K_bb, symmetric=True, definite=True)
-    if hasattr(lu, "forward"):
-        W = np.asarray(lu.forward(K_bi))
+    halves = getattr(lu, "cholesky_halves", None)
+    if halves is not None:
+        lower, upper = halves
+        W = np.asarray(lower(K_bi))
         W_rows = np.flatnonzero(np.any(W != 0.0, axis=1))
         W = np.ascontiguousarray(W[W_rows])
         S = W.T @ W
-        return CondensedBase(K_base, lu, K_ib, 0.5 * (S + S.T), W, W_rows)
+        return CondensedBase(K_base, lu, K_ib, 0.5 * (S + S.T), W, W_rows, lower, upper)
     S = K_ib @ np.asarray(lu.solve(K_bi))
     return CondensedBase(K_base, lu, K_ib, 0.5 * (S + S.T))
 
