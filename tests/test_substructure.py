@@ -203,25 +203,28 @@ def test_a_base_that_differs_in_one_bit_is_not_reused():
     assert not same_matrix(z0, z1)
 
 
-def test_a_base_is_condensed_when_seen_again_and_the_cache_is_bounded():
+def test_a_base_is_condensed_at_its_third_design_in_a_row_and_the_cache_is_bounded():
     models = [model_of(design(L, 20.0, t)) for L, t in ((30, 0.5), (40, 0.5), (35, 1.0))]
-    cache = BaseCache(keep=1)  # build_after=1: the second sighting condenses
     splits = [base_split(m) for m in models]
-    assert condensed_factorization(models[0].K, splits[0], cache) is None
-    lu = condensed_factorization(models[1].K, splits[1], cache)  # same base, other strip
-    assert lu is not None and (cache.builds, cache.misses) == (1, 2)
-    assert condensed_factorization(models[0].K, splits[0], cache).base is lu.base
-    assert cache.hits == 1
-    assert condensed_factorization(models[2].K, splits[2], cache) is None  # a new base
-    assert condensed_factorization(models[2].K, splits[2], cache) is not None
-    assert len(cache.bases) == 1 and cache.nbytes > lu.base.S.nbytes
-    # the first base (reused before it was dropped) is condensed again; the second,
-    # dropped unused, never again: designs cycling through more bases than are kept
-    assert condensed_factorization(models[0].K, splits[0], cache) is not None
-    assert cache.builds == 3
+    cache = BaseCache(keep=1)  # build_after=2: the third design in a row condenses
+
+    def factor(k):
+        return condensed_factorization(models[k].K, splits[k], cache)
+
+    # alternating bases: never condensed (K factored whole)
+    assert [factor(k) for k in (0, 2, 0, 2, 1, 2)] == [None] * 6 and cache.builds == 0
+    assert factor(0) is None and factor(1) is None  # designs 1, 2 of a run of base 0/1
+    lu = factor(0)  # the third: condensed
+    assert lu is not None and cache.builds == 1
+    assert factor(1).base is lu.base and cache.hits == 1  # same base, another strip
+    assert factor(2) is None  # another base: a new run
+    assert factor(0).base is lu.base and cache.hits == 2  # kept: reused out of a run
     for _ in range(2):
-        assert condensed_factorization(models[2].K, splits[2], cache) is None
-    assert cache.builds == 3
+        assert factor(2) is None
+    assert factor(2) is not None  # its third in a row: condensed, base 0 dropped
+    assert len(cache.bases) == 1 and cache.builds == 2
+    assert cache.nbytes > lu.base.S.nbytes
+    assert factor(0) is None  # dropped, and a new run
 
 
 def test_models_without_a_base_to_condense_fall_back_to_the_plain_factorization():

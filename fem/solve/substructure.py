@@ -63,9 +63,6 @@ MAX_INTERFACE = 3000
 #: bases a process keeps (least recently used dropped first; ~110 MB each at 1 mm)
 KEEP_BASES = 4
 
-#: fingerprints of bases seen but not kept that a process remembers (see BaseCache)
-SEEN_BASES = 256
-
 
 @dataclass(frozen=True)
 class BaseSplit:
@@ -167,7 +164,6 @@ class CondensedBase:
     W_rows: np.ndarray | None = None
     lower: Callable[[np.ndarray], np.ndarray] | None = None  # b -> L^-1 P b
     upper: Callable[[np.ndarray], np.ndarray] | None = None  # y -> P^T L^-T y
-    uses: int = 0  # designs that reused it (BaseCache)
 
     @property
     def key(self) -> tuple:
@@ -216,54 +212,52 @@ class BaseCache:
     ``[K_bb K_bi]`` (:func:`fingerprint`, then :func:`same_matrix`), the least recently
     used dropped beyond ``keep``.
 
-    A base is condensed the ``build_after + 1``-th time its fingerprint is seen (default:
-    the second), so designs whose base never recurs cost what they did (K factored
-    whole) and a recurring base pays for its condensation once; ``build_after=0``
-    condenses at once. A base dropped before any design reused it is not condensed
-    again (designs that cycle through more bases than are kept would otherwise condense
-    every time). ``hits`` / ``misses`` / ``builds`` count for benchmarks and tests."""
+    A base is condensed at the ``build_after + 1``-th design in a row that has it
+    (default: the third). Condensing costs about what two designs that reuse the base
+    save, so a base is condensed only where designs sharing it come one after another
+    (a runner that groups designs by :func:`base_key`); designs that alternate between
+    bases (Table 1 in file order, a Dask worker's share of an ungrouped study) cost what
+    they did, K factored whole. ``build_after=0`` condenses at once. ``hits`` /
+    ``misses`` / ``builds`` count for benchmarks and tests."""
 
     keep: int = KEEP_BASES
-    build_after: int = 1
+    build_after: int = 2
     bases: OrderedDict[tuple, CondensedBase] = field(default_factory=OrderedDict)
-    seen: OrderedDict[tuple, int] = field(default_factory=OrderedDict)  # -1: never again
+    last: tuple | None = None  # the previous design's base fingerprint
+    run: int = 0  # designs in a row with that base
     hits: int = 0
     misses: int = 0
     builds: int = 0
 
     def get(self, rows: sp.csr_matrix) -> CondensedBase | None:
+        """The kept base with exactly these rows, or None; counts the design's base in
+        the current run."""
         key = fingerprint(rows)
+        self.run = self.run + 1 if key == self.last else 1
+        self.last = key
         base = self.bases.get(key)
         if base is None or not same_matrix(base.rows, rows):
             self.misses += 1
             return None
         self.hits += 1
-        base.uses += 1
         self.bases.move_to_end(key)
         return base
 
-    def worth_building(self, rows: sp.csr_matrix) -> bool:
-        """Count a sighting of a base not kept; True when it should be condensed now."""
-        key = fingerprint(rows)
-        count = self.seen.pop(key, 0)
-        self.seen[key] = count if count < 0 else count + 1
-        while len(self.seen) > SEEN_BASES:
-            self.seen.popitem(last=False)
-        return 0 <= self.build_after <= count and self.keep > 0
+    def worth_building(self) -> bool:
+        """Whether the base :meth:`get` just missed should be condensed now."""
+        return self.run > self.build_after and self.keep > 0
 
     def put(self, base: CondensedBase) -> None:
         self.builds += 1
         self.bases[base.key] = base
         self.bases.move_to_end(base.key)
         while len(self.bases) > self.keep:
-            key, dropped = self.bases.popitem(last=False)
-            if dropped.uses == 0:
-                self.seen[key] = -1
+            self.bases.popitem(last=False)
 
     def clear(self) -> None:
-        """Forget every base, sighting and count."""
+        """Forget every base, the current run and the counts."""
         self.bases.clear()
-        self.seen.clear()
+        self.last, self.run = None, 0
         self.hits = self.misses = self.builds = 0
 
     @property
@@ -393,7 +387,7 @@ def condensed_factorization(
     base_rows = _block(K, split.base, np.concatenate([split.base, split.interface]))
     base = cache.get(base_rows)
     if base is None:
-        if not cache.worth_building(base_rows):
+        if not cache.worth_building():
             return None
         base = condense_base(base_rows, n_b, n_i)
         cache.put(base)
