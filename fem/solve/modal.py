@@ -67,20 +67,29 @@ def factor_shifted(
     """Factor K - sigma M, moving sigma off an eigenvalue if it lands on one.
 
     Without a ``shift``, sigma = 0 is tried first: a supported model's K is positive
-    definite, and its Cholesky factor then serves the static solve directly (one
-    triangular solve, exact) as well as the shift-invert eigen solve, whose lowest modes
-    converge as fast as with a shift just below zero. Only a singular K (a free or
-    under-constrained model) falls back to :func:`default_shift` (the eigen solve then
-    finds the rigid-body modes, which the pipeline reports).
+    definite, and its Cholesky factor (PARDISO's, made without a perturbed pivot) then
+    serves the static solve directly (one triangular solve, exact) as well as the
+    shift-invert eigen solve, whose lowest modes converge as fast as with a shift just
+    below zero. A singular K (a free or under-constrained model) or another backend
+    takes :func:`default_shift` (the eigen solve then finds the rigid-body modes, which
+    the pipeline reports).
 
     A mass matrix with a low-rank term (:class:`fem.solve.lowrank.SparsePlusLowRank`)
     is factored as its sparse part plus a Woodbury correction (none at sigma = 0)."""
     S, U, d = split(M)
     if shift is None:
+        sigma = default_shift(K, M)
         try:
-            return factorize_sum(sp.csr_matrix(K), None, None, backend=backend, definite=True), 0.0
+            lu = factorize_sum(sp.csr_matrix(K), None, None, backend=backend, definite=True)
         except SolverError:
-            sigma = default_shift(K, M)
+            lu = None
+        # only a factor that PARDISO made without perturbing a pivot proves K regular: a
+        # free or under-constrained K factors with perturbed pivots into garbage (and the
+        # other backends do not say), so those take the negative shift
+        if lu is not None and getattr(lu, "perturbed_pivots", None) == 0:
+            return lu, 0.0
+        if lu is not None and hasattr(lu, "free"):
+            lu.free()
     else:
         sigma = float(shift)
     for _attempt in range(4):
