@@ -169,7 +169,10 @@ def solve_modal(
     else:
         try:
             with single_threaded_blas():
-                if halves is not None and start is None:
+                # K's own factor (sigma = 0: a supported model); a free model's K - sigma M
+                # keeps the generalized mode, whose run finds all six rigid-body modes
+                # (the standard mode missed one of the six-fold 0 Hz in 2 of ~5 runs)
+                if halves is not None and start is None and sigma == 0.0:
                     vals, vecs = _symmetric_shift_invert(M, sigma, n_modes, halves, tol, ncv)
                 else:
                     op = spla.LinearOperator((n, n), matvec=factorization.solve, dtype=float)
