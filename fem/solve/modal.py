@@ -61,6 +61,17 @@ def _dense_modes(K, M, sigma: float, n_modes: int) -> tuple[np.ndarray, np.ndarr
     return vals[pick], vecs[:, pick]
 
 
+def _regular(K, M, lu: Factorization) -> bool:
+    """K's factor solves K x = M 1 (a load on every rigid-body translation) to a small
+    residual: a free K that PARDISO factored without a perturbed pivot (tiny positive
+    pivots, it happens with two threads) leaves that load's rigid part as residual."""
+    b = M @ np.ones(K.shape[0])
+    x = lu.solve(b)
+    if not np.all(np.isfinite(x)):
+        return False
+    return bool(np.linalg.norm(K @ x - b) <= 1e-6 * np.linalg.norm(b))
+
+
 def factor_shifted(
     K: sp.spmatrix, M: sp.spmatrix, shift: float | None = None, backend: str = "auto"
 ) -> tuple[Factorization, float]:
@@ -86,7 +97,7 @@ def factor_shifted(
         # only a factor that PARDISO made without perturbing a pivot proves K regular: a
         # free or under-constrained K factors with perturbed pivots into garbage (and the
         # other backends do not say), so those take the negative shift
-        if lu is not None and getattr(lu, "perturbed_pivots", None) == 0:
+        if lu is not None and getattr(lu, "perturbed_pivots", None) == 0 and _regular(K, M, lu):
             return lu, 0.0
         if lu is not None and hasattr(lu, "free"):
             lu.free()
