@@ -1,9 +1,11 @@
 """The resource guards: size estimates against the meshes and matrices they predict, and
-the refusals of absurd sizes and sweeps (in floating point, before anything is built)."""
+the refusals of absurd sizes and sweeps (in floating point, before anything is built:
+the tests bound the memory a refusal allocates, not its time, which a loaded CI machine
+would make flaky; prepare of the shipped case allocates ~90 MB, a refusal under 1 MB)."""
 
 from __future__ import annotations
 
-import time
+import tracemalloc
 
 import pytest
 
@@ -43,20 +45,29 @@ def test_stiffness_nonzeros_per_dof_bound_the_l35_hex20_model() -> None:
     assert 0.85 * bound <= per_dof <= bound  # 132 (2 layers: 145)
 
 
+#: the most a refusal may allocate (Python and numpy, by tracemalloc): nothing was built
+NOTHING_BUILT_MB = 5.0
+
+
 def _refusal(overrides: list[str], **kwargs) -> tuple[CaseError, float]:
-    """The refusal of the case layer (a value outside its plausible range) or prepare's."""
-    t0 = time.perf_counter()
-    with pytest.raises(CaseError) as info:
-        prepare(load_case(L35, overrides), **kwargs)
-    return info.value, time.perf_counter() - t0
+    """The refusal of the case layer (a value outside its plausible range) or prepare's,
+    and the peak memory it allocated, in MB."""
+    tracemalloc.start()
+    try:
+        with pytest.raises(CaseError) as info:
+            prepare(load_case(L35, overrides), **kwargs)
+        peak_mb = tracemalloc.get_traced_memory()[1] / 1e6
+    finally:
+        tracemalloc.stop()
+    return info.value, peak_mb
 
 
 @pytest.mark.parametrize("length", ["1e30 mm", "1e300 m"])
-def test_an_absurd_length_is_refused_in_milliseconds_naming_it(length) -> None:
-    error, seconds = _refusal([f"geometry.cantilever.length={length}"])
+def test_an_absurd_length_is_refused_before_anything_is_built_naming_it(length) -> None:
+    error, peak_mb = _refusal([f"geometry.cantilever.length={length}"])
     assert error.key == "geometry.cantilever.length"
     assert "unit" in str(error)
-    assert seconds < 0.5
+    assert peak_mb < NOTHING_BUILT_MB
 
 
 def test_an_absurd_length_is_refused_for_the_beam_too() -> None:
@@ -65,9 +76,9 @@ def test_an_absurd_length_is_refused_for_the_beam_too() -> None:
 
 
 def test_a_tiny_mesh_size_is_refused_naming_the_size_key() -> None:
-    error, seconds = _refusal(["mesh.size_x=1e-9 mm"])
+    error, peak_mb = _refusal(["mesh.size_x=1e-9 mm"])
     assert error.key == "mesh.size_x"
-    assert seconds < 0.5
+    assert peak_mb < NOTHING_BUILT_MB
 
 
 def test_an_element_larger_than_the_strip_blames_the_mesh_size() -> None:
@@ -87,11 +98,11 @@ def test_a_tiny_pinball_on_a_fine_mesh_still_blames_the_radius() -> None:
     assert error.key == "point_mass.pinball_radius"
 
 
-def test_a_ten_million_point_sweep_is_refused_in_milliseconds() -> None:
-    error, seconds = _refusal(["harmonic.points=10000000"])
+def test_a_ten_million_point_sweep_is_refused_before_anything_is_built() -> None:
+    error, peak_mb = _refusal(["harmonic.points=10000000"])
     assert error.key == "harmonic.points"
     assert "1e+07 points" in str(error) and "--force" in str(error)
-    assert seconds < 0.5
+    assert peak_mb < NOTHING_BUILT_MB
 
 
 def test_a_full_sweep_that_would_take_hours_is_refused() -> None:
