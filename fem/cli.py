@@ -34,9 +34,19 @@ def _is_the_program() -> bool:
     return __name__ == "__main__" or os.path.basename(sys.argv[0] if sys.argv else "") == "jerkfem"
 
 
+#: numpy's transparent-huge-page advice for its large arrays, off unless the user's
+#: environment says otherwise (read by numpy at import; the spawned workers inherit it).
+#: jerkfem's large arrays are written once and streamed; on a VM with free page
+#: reporting (Firecracker, the CI machine) a fresh 2 MB page costs the host fault of
+#: all of it: 1 GiB of new numpy memory took 4.7-11.7 s with the advice against
+#: 0.38-0.55 s without, and the 0.5 mm L-35 run 18.2 s against 15.4 s (benchmarks/
+#: README.md, "Fresh memory"). On bare metal the advice saves ~0.2 s per GB at most.
+HUGEPAGE_ADVICE = ("NUMPY_MADVISE_HUGEPAGE", "0")
+
 if _is_the_program():
     signal.signal(signal.SIGINT, _exit_during_startup)
     signal.signal(signal.SIGTERM, _exit_during_startup)
+    os.environ.setdefault(*HUGEPAGE_ADVICE)
 
 import argparse  # noqa: E402  (after the start-up signal handlers)
 import importlib  # noqa: E402

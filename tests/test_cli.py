@@ -4,6 +4,9 @@ status 2 for each class of bad input, leaving earlier results untouched."""
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import meshio
@@ -184,3 +187,24 @@ def test_debug_is_accepted_after_the_sub_command(tmp_path, capsys):
     for argv in (["--debug", "check", missing], ["check", missing, "--debug"]):
         with pytest.raises(JerkfemError):
             main(argv)
+
+
+HUGEPAGE_PROBE = """
+import os, sys
+sys.argv = ["jerkfem", "--version"]
+import fem.cli
+import numpy._core.multiarray as multiarray
+print(os.environ["NUMPY_MADVISE_HUGEPAGE"], multiarray._get_madvise_hugepage())
+"""
+
+
+@pytest.mark.parametrize(("users", "expected"), [(None, "0 False"), ("1", "1 True")])
+def test_the_program_turns_numpys_huge_page_advice_off_unless_the_user_set_it(users, expected):
+    """fem/cli.py's HUGEPAGE_ADVICE (benchmarks/fresh_memory.py): the jerkfem process, and
+    the workers it spawns, which inherit the environment, allocate without the advice."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    if users is not None:
+        env["NUMPY_MADVISE_HUGEPAGE"] = users
+    out = subprocess.run([sys.executable, "-c", HUGEPAGE_PROBE], env=env, check=True,
+                         capture_output=True, text=True).stdout  # fmt: skip
+    assert out.split() == expected.split()
