@@ -124,6 +124,7 @@ def run_worker(repo: Path, size: str, threads: int, dump: str = "-") -> dict:
     for key in ("NUMBA_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS"):
         env[key] = str(threads)
     env["PYTHONPATH"] = str(repo)
+    env.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")  # as the jerkfem command (fem/cli.py)
     out = subprocess.run(
         [sys.executable, "-c", WORKER, str(repo), size, dump],
         env=env, capture_output=True, text=True, check=True,

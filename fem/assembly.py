@@ -352,8 +352,7 @@ def assemble_system(
     shared_pattern = pattern is not None  # the caller's: K and M must not edit its arrays
     pattern = pattern or build_pattern(pattern_cells, n_pattern)
     color_ptr, color_chunks_ = color_chunks(cells, mesh.n_nodes)
-    kdata = np.zeros(pattern.indices.size)
-    mdata = np.zeros(pattern.m_indices.size)
+    kdata, mdata = _zeroed(pattern.indices.size), _zeroed(pattern.m_indices.size)
     min_det = np.empty(n_cells)  # checked after the kernel (_check_min_det)
     k_order = (
         module.REDUCED_STIFFNESS_ORDER
@@ -386,11 +385,21 @@ def assemble_system(
     return Assembled(K, M, volumes, mass_row_sums)
 
 
+def _zeroed(n: int) -> np.ndarray:
+    """``np.zeros(n)`` whose pages this thread has written, in order, before a parallel
+    kernel scatters into them. ``np.zeros`` maps pages that are not there yet, and the
+    kernel's threads would then fault them in one by one in scattered order: at 0.5 mm
+    (K and M data, ~700 MB) 1.8 s of system time against 0.16 s, and build_model 1.4 s
+    against 0.5 s (benchmarks/build_model.py; benchmarks/README.md, "Fresh memory")."""
+    out = np.empty(n)
+    out.fill(0.0)
+    return out
+
+
 def _assemble_hex8i(mesh, cells, points, mat, lam, mu, rho, lumped, pattern) -> Assembled:
     pattern = pattern or build_pattern(cells, mesh.n_nodes)
     color_ptr, color_chunks_ = color_chunks(cells, mesh.n_nodes)
-    kdata = np.zeros(pattern.indices.size)
-    mdata = np.zeros(pattern.m_indices.size)
+    kdata, mdata = _zeroed(pattern.indices.size), _zeroed(pattern.m_indices.size)
     min_det = np.empty(cells.shape[0])
     xi, n, dn, w = _reference_data(hex8, hex8i.STIFFNESS_ORDER)
     _, dn0 = hex8.shape_functions(np.zeros((1, 3)))
