@@ -118,6 +118,10 @@ def write_vtu(
     _add_field_data(Path(path), arrays, text.encode("utf-8"))
 
 
+#: bytes that hold meshio's VTU header up to ``<UnstructuredGrid>`` (about 150)
+_HEAD_BYTES = 4096
+
+
 def _add_field_data(path: Path, arrays: Mapping[str, np.ndarray], units: bytes) -> None:
     """Insert a ``<FieldData>`` block (ASCII arrays) into the VTU file meshio wrote (its
     writer has none)."""
@@ -134,7 +138,15 @@ def _add_field_data(path: Path, arrays: Mapping[str, np.ndarray], units: bytes) 
         + "</DataArray>"
     )
     block = ("<FieldData>\n" + "\n".join(rows) + "\n</FieldData>\n").encode("ascii")
-    data = path.read_bytes()
     tag = b"<UnstructuredGrid>\n"
-    at = data.index(tag) + len(tag)
-    path.write_bytes(data[:at] + block + data[at:])
+    # in place: the rest of the file moves by the block (not read whole, joined and
+    # written anew: 0.07-0.38 s against 0.016-0.03 s for the 0.5 mm L-35's 28 MB
+    # harmonic.vtu, benchmarks/README.md "Session 7")
+    with open(path, "r+b") as f:
+        head = f.read(_HEAD_BYTES)
+        at = head.index(tag) + len(tag)
+        f.seek(at)
+        rest = f.read()
+        f.seek(at)
+        f.write(block)
+        f.write(rest)
