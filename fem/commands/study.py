@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from concurrent.futures import ThreadPoolExecutor, wait
 from pathlib import Path
 
 from fem.commands.common import echo
@@ -65,6 +66,7 @@ def run(args) -> int:
 def _study(args, t0: float, cluster) -> int:
     from fem.io.staging import staged_directory, writing
     from fem.study import load_study, run_dask, run_serial, write_study
+    from fem.study.outputs import warm_up_figures
 
     study = load_study(args.study)
     out = args.out or study.output or Path("results") / study.name
@@ -77,7 +79,8 @@ def _study(args, t0: float, cluster) -> int:
         f"{where} -> {out}/"
     )
     progress = not args.no_progress
-    with staged_directory(out, "study") as stage:  # the destination is checked first
+    figures_thread = ThreadPoolExecutor(1, thread_name_prefix="jerkfem-study-figures")
+    with staged_directory(out, "study") as stage, figures_thread:  # destination checked first
         partial = Path(out).parent / f"{Path(out).name}.partial.jsonl"
         echo(f"  rows are appended to {partial} as designs finish (removed at the end)")
         with writing(partial, "--out"), open(partial, "w", encoding="utf-8") as sink:
@@ -89,10 +92,12 @@ def _study(args, t0: float, cluster) -> int:
             try:
                 if args.serial:
                     rows = run_serial(study, progress=progress, on_row=on_row)
-                else:
+                else:  # this process waits for the workers: it readies the figures
+                    warm_figures = figures_thread.submit(warm_up_figures)
                     client = cluster.client() if cluster is not None else None
                     rows = run_dask(study, args.scheduler, args.workers, progress,
                                     client=client, on_row=on_row)  # fmt: skip
+                    wait([warm_figures])  # its failure, if any, is write_study's to say
             except BaseException:  # Ctrl-C, SIGTERM, a lost scheduler: keep what is done
                 sink.flush()
                 echo(f"  the designs finished so far are in {partial} (one JSON row a line)")

@@ -188,14 +188,24 @@ def words_of(key: str) -> str:
     return " ".join(p.replace("_", " ") for p in parts[-2:])
 
 
+def _plain_log_labels(ax) -> None:
+    """The log axes of ``ax`` labelled in plain numbers (``200``, ``0.03``) by the tick
+    positions matplotlib chooses, not in mathtext (``2 x 10^2``): a study's axes span a
+    decade or less, where every minor tick gets a label, and mathtext parses each label
+    anew (about 15 ms each: 0.57 s of table1's two figures)."""
+    from matplotlib import ticker
+
+    for axis in (ax.xaxis, ax.yaxis):
+        if axis.get_scale() == "log":
+            axis.set_major_formatter(ticker.LogFormatter(base=10.0))
+            axis.set_minor_formatter(ticker.LogFormatter(base=10.0, labelOnlyBase=False))
+
+
 def plot_tradeoff(path: Path, study: Study, rows: Sequence[dict]) -> None:
     """S_j (band mean) against f1, one point per design, for the primary method (3D,
     else beam, else the closed forms), the paper's 3-5x band-top window shaded as the
     feasible region: a stiffer strip (higher f1) is less sensitive."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     prim = _primary(study)
     suffix, label = (prim, prim) if prim else ("eq23", "Eq. 23")
@@ -203,7 +213,8 @@ def plot_tradeoff(path: Path, study: Study, rows: Sequence[dict]) -> None:
     sj_col = f"S_j_band_mean_deg_s_per_G_s_{suffix}"
     pts = [(r[f1_col], r[sj_col], r.get("design")) for r in rows
            if isinstance(r.get(f1_col), float) and isinstance(r.get(sj_col), float)]  # fmt: skip
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    fig = Figure(figsize=(6.4, 4.6))
+    ax = fig.subplots()
     band_top = next((r["band_top_hz"] for r in rows if "band_top_hz" in r), None)
     if band_top:
         lo, hi = CRITERION[0] * band_top, CRITERION[1] * band_top
@@ -223,6 +234,7 @@ def plot_tradeoff(path: Path, study: Study, rows: Sequence[dict]) -> None:
                         fontsize=8, arrowprops={"arrowstyle": "-", "lw": 0.6})  # fmt: skip
     ax.set_xscale("log")
     ax.set_yscale("log")
+    _plain_log_labels(ax)
     ax.set_xlabel(f"first natural frequency f1 (Hz), {label}")
     ax.set_ylabel("jerk sensitivity S_j, band mean ((deg/s)/(G/s))")
     ax.grid(True, which="both", alpha=0.3)
@@ -230,15 +242,11 @@ def plot_tradeoff(path: Path, study: Study, rows: Sequence[dict]) -> None:
     ax.set_title(f"{study.name}: sensitivity against first natural frequency", pad=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)  # into a staging directory
-    plt.close(fig)
 
 
 def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
     """f1 against each varied scalar key (one panel each), every method, criterion band."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     series = [(f"f1_hz_{m}", m) for m in study.methods if m in FE_METHODS]
     if "formulas" in study.methods:
@@ -252,7 +260,8 @@ def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
             keys.append((k, vals))
     if not keys:
         keys = [("design", [(float(r["design"]), "") for r in rows])]
-    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 4.0), squeeze=False)
+    fig = Figure(figsize=(4.2 * len(keys), 4.0))
+    axes = fig.subplots(1, len(keys), squeeze=False)
     markers = "osD^v<>"
     band_top = next((r["band_top_hz"] for r in rows if "band_top_hz" in r), None)
     for ax, (k, vals) in zip(axes[0], keys, strict=True):
@@ -275,12 +284,21 @@ def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
         ax.set_xlabel(words_of(k) + (f" ({unit})" if unit else ""))
         ax.set_ylabel("first natural frequency f1 (Hz)")
         ax.set_yscale("log")
+        _plain_log_labels(ax)
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].legend(fontsize=7)
     fig.suptitle(f"{study.name}: first natural frequency by method")
     fig.tight_layout()
     fig.savefig(path, dpi=120)  # into a staging directory
-    plt.close(fig)
+
+
+def warm_up_figures() -> None:
+    """What the first figure of a process pays (``import matplotlib``, the fonts, the
+    mathtext parser of the log axes' labels), paid by a thread of ``jerkfem study``'s
+    client while the workers run the designs (fem.plot's warm-up figure)."""
+    from fem import plot
+
+    plot.warm_up()
 
 
 def write_study(
