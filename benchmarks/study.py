@@ -172,7 +172,9 @@ def _cli_study(workers: int, mesh_size: str, source: Path = REPO) -> float:
     the jerkfem of ``source`` (a source tree: this one, or ``--before``'s)."""
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, PYTHONPATH=str(source), MPLBACKEND="Agg")
-        cmd = [sys.executable, "-c", "import sys; from fem.cli import main; sys.exit(main())",
+        # `-m fem.cli`: the program itself, as the console script runs it (fem/cli.py's
+        # start-up settings apply); the cwd, first on sys.path, holds no fem package
+        cmd = [sys.executable, "-m", "fem.cli",
                "study", str(REPO / "cases" / "table1.yaml"), "--out", f"{tmp}/out",
                "--workers", str(workers), "--no-progress"]  # fmt: skip
         if mesh_size != "1 mm":
@@ -183,7 +185,7 @@ def _cli_study(workers: int, mesh_size: str, source: Path = REPO) -> float:
             )
             (Path(tmp) / "l35.yaml").write_text((REPO / "cases" / "l35.yaml").read_text())
             (Path(tmp) / "table1.yaml").write_text(text)
-            cmd[4] = f"{tmp}/table1.yaml"
+            cmd[4] = f"{tmp}/table1.yaml"  # the study file
         t0 = time.perf_counter()
         subprocess.run(cmd, env=env, check=True, capture_output=True, cwd=tmp)
         return time.perf_counter() - t0

@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line ``argv`` (default: ``sys.argv[1:]``); returns the exit status.
 
     Called without ``argv`` (the ``jerkfem`` program), a command that asks for it with
-    ``fast_exit=True`` (``run``) and succeeds ends the process right here (see
+    ``fast_exit=True`` (``run``, ``study``) and succeeds ends the process right here (see
     :func:`_exit_now`; not under a profiler or tracer, see :func:`_observed`). A command
     that fails or is interrupted ends through the interpreter's teardown, whose
     finalizers release what multiprocessing holds (a renderer pool still starting), so

@@ -40,7 +40,7 @@ def register(sub) -> None:
         "--no-progress", action="store_true",
         help="no progress (default: a bar on a terminal, otherwise a line every 10 s)",
     )  # fmt: skip
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, fast_exit=True)  # the cluster is closed by then (run)
 
 
 def run(args) -> int:
