@@ -116,6 +116,18 @@ def test_the_worker_gets_only_what_the_figures_read(beam, tmp_path) -> None:
     assert out.strip() == "[]"
 
 
+def _ended(proc, timeout_s: float = 60.0) -> bool:
+    """Whether ``proc`` ends within ``timeout_s``. ``join`` alone can return with
+    ``is_alive()`` still true: the pool's own thread reaps the same child, and until it
+    has recorded the exit status, this thread's ``waitpid`` finds no child and reports
+    it running (measured: 1 run in 4 on an idle machine)."""
+    deadline = time.monotonic() + timeout_s
+    proc.join(timeout=timeout_s)
+    while proc.is_alive() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return not proc.is_alive()
+
+
 def _crashing(monkeypatch, bomb) -> None:
     """The figure worker's job carries ``bomb`` (unpickled there before the call)."""
     submit = WarmWorker.submit
@@ -265,8 +277,7 @@ def test_figures_drawn_beside_the_renderings_are_the_same_pixels(beam, drawn_her
             assert drawing.collect() == list(plot.FIGURES)
         assert pool.results(pool.render([])) == []  # still up after the figures
         (proc,) = pool._executor._processes.values()
-    proc.join(timeout=60)  # ended (SIGTERM) by the pool's close: reaped on a busy machine
-    assert not proc.is_alive()
+    assert _ended(proc)  # by the pool's close (SIGTERM)
     assert_same_figures(drawn_here, tmp_path)
     assert set(drawing.stages) == {"figures wait"}
     assert drawing.times["draw_s"] > 0 and drawing.times["startup_s"] > 0
