@@ -45,6 +45,12 @@ def _save(fig: Figure, path) -> None:
     the same pixels, a quarter fewer bytes to compress (``benchmarks/pictures.py``).
     """
     _finish_log_axes(fig)
+    write_cropped(fig, path)
+
+
+def write_cropped(fig: Figure, path) -> None:
+    """:func:`_save` without the log axes' cheaper ticks: ``fig`` (on an Agg canvas) drawn
+    once and written as PNG cropped to its ink (also the study figures' writer)."""
     fig.canvas.draw()
     pixels = np.asarray(fig.canvas.buffer_rgba())
     background = np.round(np.asarray(mpl.colors.to_rgba(fig.get_facecolor())) * 255)

@@ -188,6 +188,34 @@ def words_of(key: str) -> str:
     return " ".join(p.replace("_", " ") for p in parts[-2:])
 
 
+#: the study figures' resolution (dots per inch)
+STUDY_DPI = 120
+#: room for an axes' tick labels and axis label (left, between panels) and for the title
+#: and the x label (top, bottom), in inches; the PNG is cropped to the ink afterwards
+LABEL_ROOM_IN = {"left": 0.8, "between": 0.85, "top": 0.55, "bottom": 0.6, "right": 0.15}
+
+
+def _figure(width_in: float, height_in: float):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width_in, height_in), dpi=STUDY_DPI)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _margins(fig, panels: int) -> None:
+    """Fixed margins of :data:`LABEL_ROOM_IN` around ``panels`` axes side by side, instead
+    of ``tight_layout``, which draws the figure once more to measure its texts; the
+    picture is then drawn once and cropped to its ink (``fem.plot.write_cropped``)."""
+    w, h = fig.get_size_inches()
+    room = LABEL_ROOM_IN
+    left, right = room["left"] / w, 1 - room["right"] / w
+    axes_w = (w * (right - left) - (panels - 1) * room["between"]) / panels
+    fig.subplots_adjust(left=left, right=right, bottom=room["bottom"] / h,
+                        top=1 - room["top"] / h, wspace=room["between"] / axes_w)  # fmt: skip
+
+
 def _plain_log_labels(ax) -> None:
     """The log axes of ``ax`` labelled in plain numbers (``200``, ``0.03``) by the tick
     positions matplotlib chooses, not in mathtext (``2 x 10^2``): a study's axes span a
@@ -205,7 +233,7 @@ def plot_tradeoff(path: Path, study: Study, rows: Sequence[dict]) -> None:
     """S_j (band mean) against f1, one point per design, for the primary method (3D,
     else beam, else the closed forms), the paper's 3-5x band-top window shaded as the
     feasible region: a stiffer strip (higher f1) is less sensitive."""
-    from matplotlib.figure import Figure
+    from fem import plot
 
     prim = _primary(study)
     suffix, label = (prim, prim) if prim else ("eq23", "Eq. 23")
@@ -213,7 +241,7 @@ def plot_tradeoff(path: Path, study: Study, rows: Sequence[dict]) -> None:
     sj_col = f"S_j_band_mean_deg_s_per_G_s_{suffix}"
     pts = [(r[f1_col], r[sj_col], r.get("design")) for r in rows
            if isinstance(r.get(f1_col), float) and isinstance(r.get(sj_col), float)]  # fmt: skip
-    fig = Figure(figsize=(6.4, 4.6))
+    fig = _figure(6.4, 4.6)
     ax = fig.subplots()
     band_top = next((r["band_top_hz"] for r in rows if "band_top_hz" in r), None)
     if band_top:
@@ -240,13 +268,13 @@ def plot_tradeoff(path: Path, study: Study, rows: Sequence[dict]) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
     ax.set_title(f"{study.name}: sensitivity against first natural frequency", pad=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)  # into a staging directory
+    _margins(fig, 1)
+    plot.write_cropped(fig, path)  # into a staging directory
 
 
 def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
     """f1 against each varied scalar key (one panel each), every method, criterion band."""
-    from matplotlib.figure import Figure
+    from fem import plot
 
     series = [(f"f1_hz_{m}", m) for m in study.methods if m in FE_METHODS]
     if "formulas" in study.methods:
@@ -260,7 +288,7 @@ def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
             keys.append((k, vals))
     if not keys:
         keys = [("design", [(float(r["design"]), "") for r in rows])]
-    fig = Figure(figsize=(4.2 * len(keys), 4.0))
+    fig = _figure(4.2 * len(keys), 4.0)
     axes = fig.subplots(1, len(keys), squeeze=False)
     markers = "osD^v<>"
     band_top = next((r["band_top_hz"] for r in rows if "band_top_hz" in r), None)
@@ -288,8 +316,8 @@ def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].legend(fontsize=7)
     fig.suptitle(f"{study.name}: first natural frequency by method")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)  # into a staging directory
+    _margins(fig, len(keys))
+    plot.write_cropped(fig, path)  # into a staging directory
 
 
 def warm_up_figures() -> None:
