@@ -6,6 +6,7 @@ worker outlives its figures."""
 
 from __future__ import annotations
 
+import contextlib
 import faulthandler
 import json
 import os
@@ -318,3 +319,36 @@ def test_a_run_with_renderings_draws_its_figures_in_the_renderers_worker(
     assert "figures wait" in record["stages_s"] and "write figures" not in record["stages_s"]
     for name in [*plot.FIGURES, "mode_1.png"]:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+
+
+def test_a_staging_directory_is_removed_while_a_thread_still_writes_into_it(tmp_path) -> None:
+    """The worker's clean-up after its parent's death (render_pool.remove_staging) while
+    its render and figure threads still write files there."""
+    import threading
+
+    from fem.io.render_pool import remove_staging
+
+    stage = tmp_path / ".jerkfem-staging-res-x"
+    (stage / ".jerkfem-thumbnails").mkdir(parents=True)
+    stop = threading.Event()
+
+    def write() -> None:
+        i = 0
+        while not stop.is_set():
+            with contextlib.suppress(OSError):  # the directory is gone
+                (stage / ".jerkfem-thumbnails" / f"mode_{i % 40}.png").write_bytes(b"x" * 4096)
+                (stage / f"figure_{i % 40}.png").write_bytes(b"x" * 4096)
+            i += 1
+
+    writer = threading.Thread(target=write)
+    writer.start()
+    try:
+        time.sleep(0.05)  # files are being written
+        remove_staging(str(stage))
+        assert not stage.exists()
+        time.sleep(0.05)
+        assert not stage.exists()  # nothing recreates it
+        assert list(tmp_path.iterdir()) == []  # nor the renamed one
+    finally:
+        stop.set()
+        writer.join()

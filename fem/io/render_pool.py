@@ -99,6 +99,30 @@ def _warm_up_renderer() -> None:
         _canvas = None
 
 
+#: attempts (10 ms apart) at removing a staging directory whose files are still open
+STAGING_REMOVAL_ATTEMPTS = 100
+
+
+def remove_staging(path: str) -> None:
+    """Remove the parent's staging directory while this worker's render and figure
+    threads may still write into it. It is renamed first (``<path>-removing``, still a
+    name the next run into that parent removes): from then on no thread can create a
+    file in it, since none makes directories and their paths name the old one; then
+    ``rmtree`` until it is gone. One ``rmtree`` in place left it when a file appeared
+    between its listing and its ``rmdir`` (1 of ~5 fresh-clone CI runs: the staging of a
+    SIGKILLed parent, with the figures in it)."""
+    doomed = f"{path}-removing"
+    try:
+        os.rename(path, doomed)
+    except OSError:  # gone already, or not renamable: removed where it is
+        doomed = path
+    for _ in range(STAGING_REMOVAL_ATTEMPTS):
+        shutil.rmtree(doomed, ignore_errors=True)
+        if not os.path.lexists(doomed):
+            return
+        time.sleep(0.01)
+
+
 def _follow_parent(cleanup: str | None) -> None:
     """End this worker when the parent process dies (SIGKILL included): a thread waits
     on the parent's sentinel, removes ``cleanup`` (the parent's staging directory) and
@@ -110,7 +134,7 @@ def _follow_parent(cleanup: str | None) -> None:
     def watch() -> None:
         multiprocessing.connection.wait([parent.sentinel])
         if cleanup:
-            shutil.rmtree(cleanup, ignore_errors=True)
+            remove_staging(cleanup)
         os._exit(0)
 
     threading.Thread(target=watch, name="jerkfem-parent-watch", daemon=True).start()
