@@ -27,8 +27,9 @@ DPI = 130
 GRID_ALPHA = 0.3
 
 
-def _figure(figsize: tuple[float, float]) -> Figure:
-    fig = Figure(figsize=figsize, dpi=DPI)
+def new_figure(figsize: tuple[float, float], dpi: float = DPI) -> Figure:
+    """A figure on its own Agg canvas (no pyplot), for :func:`write_cropped`."""
+    fig = Figure(figsize=figsize, dpi=dpi)
     FigureCanvasAgg(fig)
     return fig
 
@@ -220,7 +221,7 @@ def warm_up() -> None:
     solves. No state that changes a later picture is left behind."""
     import io
 
-    fig = _figure((2.0, 1.5))
+    fig = new_figure((2.0, 1.5))
     ax = fig.subplots()
     ax.loglog([1.0, 300.0], [1.0, 10.0], lw=1.4, label="1 G")
     ax.set_ylabel("$|S_a|$ (mV/G)")
@@ -281,7 +282,7 @@ def bode(path: Path, harmonic, modal_hz: np.ndarray, band_hz) -> Figure:
     s = harmonic.bode
     f = s.freq_hz
     pos = f > 0
-    fig = _figure((11, 7.4))
+    fig = new_figure((11, 7.4))
     ax = fig.subplots(2, 2, sharex=True)
     for col, (mag, ph, label) in enumerate(
         [
@@ -333,7 +334,7 @@ def levels(
     w = 2 * np.pi * f
     tip_mm = np.abs(harmonic.tip_per_accel)[None, :] * harmonic.levels[:, None] * 1e3
     omega = (w * np.abs(harmonic.theta_per_accel))[None, :] * harmonic.levels[:, None] * DEG
-    fig = _figure((12, 8))
+    fig = new_figure((12, 8))
     ax = fig.subplots(2, 2, gridspec_kw={"width_ratios": (1.6, 1)})
     top = float(band_hz[1])
     zoom = f <= top
@@ -408,7 +409,7 @@ def electrical(
     top = min(3.0 * float(band_hz[1]), float(f.max()))
     zoom = f <= top
     mean_mV = harmonic.band.mean * (s.S_j_mV_per_G_s[-1] / max(s.S_j_deg_s_per_G_s[-1], 1e-300))
-    fig = _figure((12, 8))
+    fig = new_figure((12, 8))
     ax = fig.subplots(2, 2, gridspec_kw={"width_ratios": (1.6, 1)})
     rows = [
         (s.S_a_mV_per_G, "$|S_a|$ (mV/G)", "acceleration"),
@@ -448,7 +449,7 @@ def electrical(
 def calibration(path: Path, cal) -> Figure:
     """Output voltage against input jerk with the least-squares line (the paper's Figure
     14); the fit, its intercept, R^2 and the slope through the origin written on it."""
-    fig = _figure((6.8, 5.0))
+    fig = new_figure((6.8, 5.0))
     ax = fig.subplots()
     for f in np.unique(cal.freq_hz):
         sel = cal.freq_hz == f

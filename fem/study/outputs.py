@@ -195,15 +195,6 @@ STUDY_DPI = 120
 LABEL_ROOM_IN = {"left": 0.8, "between": 0.85, "top": 0.55, "bottom": 0.6, "right": 0.15}
 
 
-def _figure(width_in: float, height_in: float):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width_in, height_in), dpi=STUDY_DPI)
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def _margins(fig, panels: int) -> None:
     """Fixed margins of :data:`LABEL_ROOM_IN` around ``panels`` axes side by side, instead
     of ``tight_layout``, which draws the figure once more to measure its texts; the
@@ -241,7 +232,7 @@ def plot_tradeoff(path: Path, study: Study, rows: Sequence[dict]) -> None:
     sj_col = f"S_j_band_mean_deg_s_per_G_s_{suffix}"
     pts = [(r[f1_col], r[sj_col], r.get("design")) for r in rows
            if isinstance(r.get(f1_col), float) and isinstance(r.get(sj_col), float)]  # fmt: skip
-    fig = _figure(6.4, 4.6)
+    fig = plot.new_figure((6.4, 4.6), STUDY_DPI)
     ax = fig.subplots()
     band_top = next((r["band_top_hz"] for r in rows if "band_top_hz" in r), None)
     if band_top:
@@ -288,7 +279,7 @@ def plot_f1(path: Path, study: Study, rows: Sequence[dict]) -> None:
             keys.append((k, vals))
     if not keys:
         keys = [("design", [(float(r["design"]), "") for r in rows])]
-    fig = _figure(4.2 * len(keys), 4.0)
+    fig = plot.new_figure((4.2 * len(keys), 4.0), STUDY_DPI)
     axes = fig.subplots(1, len(keys), squeeze=False)
     markers = "osD^v<>"
     band_top = next((r["band_top_hz"] for r in rows if "band_top_hz" in r), None)
