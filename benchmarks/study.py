@@ -231,6 +231,9 @@ COLD_STEPS = """
 import pathlib, sys, time
 t0 = time.perf_counter()
 early, behind = {early}, {behind}
+import fem.study.runners
+if not {forkserver}:  # Dask's default: each worker a spawned interpreter
+    fem.study.runners.start_worker_forkserver = lambda: False
 from fem.study.runners import LocalStart
 if not early:
     import fem.study.evaluation  # what the client imported before LocalStart
@@ -245,15 +248,18 @@ cluster.close()
 """
 
 
-def _cold_steps(workers: int, early: bool, behind: bool) -> float:
+def _cold_steps(workers: int, early: bool, behind: bool, forkserver: bool = True) -> float:
     """Wall time of a fresh process doing ``jerkfem study cases/table1.yaml``'s steps
     (start the cluster, load the study, run it, close, write the files), with the
-    cluster started before the study loads or after (``early``), and the files
-    written while the cluster closes or after (``behind``)."""
+    cluster started before the study loads or after (``early``), the files written
+    while the cluster closes or after (``behind``), and the workers forked from the
+    preloaded fork server or spawned (``forkserver``), until its output pipes close."""
     with tempfile.TemporaryDirectory() as tmp:
         code = COLD_STEPS.format(early=early, behind=behind, workers=workers,
+                                 forkserver=forkserver,
                                  study=str(REPO / "cases" / "table1.yaml"), out=tmp)  # fmt: skip
         env = dict(os.environ, PYTHONPATH=str(REPO), MPLBACKEND="Agg")
+        env.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")  # as the jerkfem command (fem/cli.py)
         t0 = time.perf_counter()
         subprocess.run(
             [sys.executable, "-c", code], env=env, check=True, capture_output=True, cwd=tmp
@@ -512,8 +518,13 @@ def main(argv=None) -> int:
         after_close, behind = ab(lambda: _cold_steps(args.workers, True, False),
                                  lambda: _cold_steps(args.workers, True, True))  # fmt: skip
         print(_row("files written while the workers exit", after_close, behind), flush=True)
+        spawned, forked = ab(lambda: _cold_steps(args.workers, True, True, forkserver=False),
+                             lambda: _cold_steps(args.workers, True, True))  # fmt: skip
+        print(_row("workers forked from a preloaded fork server", spawned, forked,
+                   "(against spawned: imports once, on the other core)"), flush=True)  # fmt: skip
         results.update(cold_late_s=late, cold_early_s=early, cold_close_first_s=after_close,
-                       cold_close_behind_s=behind)  # fmt: skip
+                       cold_close_behind_s=behind, cold_spawned_s=spawned,
+                       cold_forked_s=forked)  # fmt: skip
     results["load_avg_end"] = os.getloadavg()[0]
     print(f"\nload average at the end: {os.getloadavg()[0]:.1f}")
     if args.json:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import math
+import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -259,6 +261,95 @@ def test_local_cluster_workers_keep_glibc_malloc_and_run_no_profiler(cluster):
     profiled = client.run(dask.config.get, "distributed.worker.profile.enabled")
     assert set(profiled.values()) == {False}
     assert set(client.run(os.environ.get, "MKL_NUM_THREADS").values()) == {"1"}
+
+
+def _parent_command_line() -> list[str]:
+    import os
+
+    import psutil
+
+    return psutil.Process(os.getppid()).cmdline()
+
+
+def _preloaded() -> dict[str, bool]:
+    import sys
+
+    return {m: m in sys.modules for m in ("fem.study.evaluation", "fem.io.outputs")}
+
+
+def test_local_cluster_workers_are_forked_from_the_preloaded_fork_server(cluster):
+    from fem.study.runners import WORKER_IMAGE
+
+    _, client = cluster
+    parents = client.run(_parent_command_line)
+    assert len(parents) == 2
+    for cmd in parents.values():  # multiprocessing's fork server, with our preload list
+        assert any("forkserver" in part and WORKER_IMAGE in part for part in cmd), cmd
+    # the design's modules came with the fork (nothing here has run a design's import)
+    assert all(all(v.values()) for v in client.run(_preloaded).values())
+
+
+_TEARDOWN = """
+import fem.study.worker_image
+class Noisy:
+    def __del__(self):
+        print("teardown ran", flush=True)
+noisy = Noisy()
+import os
+print(os.environ["NUMBA_NUM_THREADS"], os.environ["MKL_NUM_THREADS"], flush=True)
+"""
+
+
+def test_the_worker_image_sets_the_threads_and_ends_without_the_interpreters_teardown():
+    """The fork server imports fem.study.worker_image: one thread per library, and an exit
+    that skips the teardown (which held the command's stderr open ~0.5 s)."""
+    import subprocess
+
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    done = subprocess.run([sys.executable, "-c", _TEARDOWN], env=env, capture_output=True,
+                          text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["1", "1"]  # and no "teardown ran"
+
+
+@pytest.mark.parametrize(
+    "name, code, line",
+    [("SIGINT", 130, "interrupted: no results were changed."),
+     ("SIGTERM", 143, "terminated (SIGTERM): no results were changed.")],
+)  # fmt: skip
+def test_a_signal_to_a_studys_group_is_one_line_and_leaves_no_process(tmp_path, name, code,
+                                                                      line):  # fmt: skip
+    """Ctrl-C in a terminal, or a job's timeout, signals the whole process group: the
+    command, the workers' fork server and the workers. Whenever it comes (the fork server
+    importing, the workers starting, designs running), the command says one line and ends
+    with 128 + the signal; no process prints a traceback (the workers' KeyboardInterrupt
+    did before), and none outlives the command for long."""
+    import signal
+    import subprocess
+    import time
+
+    for delay in (0.1, 0.4, 1.0, 2.0, 3.0):
+        out = tmp_path / f"res-{delay}"
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "fem.cli", "study", str(CASES / "table1.yaml"), "--out",
+             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            start_new_session=True,
+        )  # fmt: skip
+        time.sleep(delay)
+        os.killpg(proc.pid, getattr(signal, name))
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == code, (delay, err)
+        assert "Traceback" not in err and "ERROR" not in err, (delay, err)
+        assert err.strip().splitlines()[-1] == line, (delay, err)
+        assert not out.exists()
+        for _ in range(100):  # the group is empty once every process has ended
+            try:
+                os.killpg(proc.pid, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.1)
+        else:
+            raise AssertionError(f"processes of the study outlived it by 10 s (at {delay} s)")
 
 
 def test_cli_study_on_its_own_local_cluster_equals_serial(tmp_path, capsys):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import time
 from concurrent.futures import ThreadPoolExecutor, wait
 from pathlib import Path
@@ -58,6 +59,12 @@ def run(args) -> int:
         cluster = LocalStart(args.workers)  # its workers start while the study loads
     try:
         return _study(args, t0, cluster)
+    except BaseException:
+        # an interrupt, a signal to the group (which ends the workers too) or an error:
+        # the command says it in one line; what Dask logs while its cluster closes with
+        # workers gone (the scheduler's cancelled streams) is not news
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        raise
     finally:
         if cluster is not None:
             cluster.close()

@@ -2,14 +2,16 @@
 
 Only the workers evaluate designs, so this module imports the evaluation (scipy, the
 element code, numba) where a design runs, not at import: ``jerkfem study`` starts its
-local cluster (:class:`LocalStart`) before it reads the study, and the workers spawn and
-warm up while this process loads the case."""
+local cluster (:class:`LocalStart`) before it reads the study, and the workers' fork
+server (:mod:`fem.study.worker_image`) imports their stack while this process loads the
+case."""
 
 from __future__ import annotations
 
 import json
 import logging
 import os
+import signal
 import sys
 import time
 import uuid
@@ -184,13 +186,46 @@ WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_TH
               "MKL_NUM_THREADS": "1"}  # fmt: skip
 
 
+#: the module the workers' fork server imports once (its ``preload``)
+WORKER_IMAGE = "fem.study.worker_image"
+
+
+def start_worker_forkserver() -> bool:
+    """Start multiprocessing's fork server now, preloading :data:`WORKER_IMAGE`, where the
+    platform has one (POSIX); False where it does not (the workers then spawn). Nothing
+    happens when it is running already (its preload list is the one it started with)."""
+    import multiprocessing
+    from multiprocessing import forkserver, resource_tracker
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    multiprocessing.get_context("forkserver").set_forkserver_preload([WORKER_IMAGE])
+    # the server starts with SIGINT and SIGTERM blocked (a new process inherits the mask)
+    # until its preload sets them (fem.study.worker_image); here a signal meanwhile stays
+    # pending and is raised once the mask is restored. The fork server would start the
+    # resource tracker first, which unblocks both once it has started: it starts before.
+    resource_tracker.ensure_running()
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+    return True
+
+
 def local_cluster(n_workers: int | None = None, config: dict | None = None):
     """A LocalCluster of single-threaded worker processes (default: one per core) with
-    :data:`LOCAL_CLUSTER_CONFIG` (``config`` replaces it: the benchmark's "without")."""
+    :data:`LOCAL_CLUSTER_CONFIG` (``config`` replaces it: the benchmark's "without"),
+    forked from the fork server of :func:`start_worker_forkserver` where there is one."""
     import dask
     from dask.distributed import LocalCluster
 
-    with dask.config.set(LOCAL_CLUSTER_CONFIG if config is None else config):
+    config = dict(LOCAL_CLUSTER_CONFIG if config is None else config)
+    if start_worker_forkserver():
+        config.setdefault("distributed.worker.multiprocessing-method", "forkserver")
+        preloads = list(dask.config.get("distributed.worker.preload", default=[]))
+        config.setdefault("distributed.worker.preload", [*preloads, WORKER_IMAGE])
+    with dask.config.set(config):
         return LocalCluster(
             n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
             dashboard_address=None, silence_logs=logging.ERROR, env=WORKER_ENV,
@@ -209,14 +244,17 @@ def _warm_up() -> None:
 
 class LocalStart:
     """A local cluster (:func:`local_cluster`) started in a background thread: its
-    workers spawn, import Dask and jerkfem (:func:`_warm_up`) while this process goes on
+    workers' fork server imports Dask and jerkfem (:mod:`fem.study.worker_image`), the
+    workers fork from it and warm up (:func:`_warm_up`) while this process goes on
     (``jerkfem study`` loads the study meanwhile). :meth:`client` waits for it;
     :meth:`close` shuts it down, ``wait=False`` in the background (the command writes
     its files while the workers exit)."""
 
     def __init__(self, n_workers: int | None = None, config: dict | None = None):
-        # Dask's own import here, not in the thread: two threads importing share the GIL,
-        # and the workers spawn as soon as the thread has Dask
+        # the workers' fork server first: it imports their stack on the other core while
+        # this process imports Dask; Dask's import here, not in the thread: two threads
+        # importing share the GIL, and the workers start as soon as the thread has Dask
+        start_worker_forkserver()
         import dask.distributed  # noqa: F401
 
         self._thread = ThreadPoolExecutor(1, thread_name_prefix="jerkfem-local-cluster")
