@@ -160,7 +160,7 @@ def _yield_strength_pa(analysis: Analysis) -> float | None:
 
 def _where_largest(analysis: Analysis, stresses) -> str:
     """`` at the mode_1 probe (138.2 Hz), 2 G, x = 1 mm`` (or at the static 1 G load)."""
-    cases = [("the static 1 G load", stresses.static)]
+    cases = [(f"the static {analysis.static.accel / STANDARD_GRAVITY:g} G load", stresses.static)]
     levels = analysis.harmonic.levels if analysis.harmonic is not None else ()
     for probe in getattr(stresses, "probes", ()):
         for level, summary in zip(levels, probe.per_level, strict=False):

@@ -81,10 +81,14 @@ class Stages:
 
 @dataclass(frozen=True)
 class StaticResult:
-    accel: float  # m/s^2 used (1 G)
-    q: np.ndarray  # reduced displacement
-    tip_deflection: float  # m, |u_z| at the tip centre
-    gyro_rotation: float  # rad, |theta_axis| of the gyroscope
+    """The static load case (``static.acceleration``, along the excitation direction):
+    its state ``q`` and, per 1 G (the sensitivities the summary, report and studies
+    compare), the tip deflection and the gyroscope's rotation."""
+
+    accel: float  # m/s^2, the case's static.acceleration
+    q: np.ndarray  # reduced displacement at accel
+    tip_deflection: float  # m per G, |u_z| at the tip centre
+    gyro_rotation: float  # rad per G, |theta_axis| of the gyroscope
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -138,14 +142,16 @@ class Analysis:
 
 
 def static_result(case: Case, model: Model, static_unit: np.ndarray) -> StaticResult:
-    """The 1 G static result from the displacement per unit base acceleration along the
-    excitation direction: the tip deflection and the gyroscope's rotation."""
+    """The static result from the displacement per unit base acceleration along the
+    excitation direction: the state at the case's ``static.acceleration`` and the tip
+    deflection and the gyroscope's rotation per 1 G."""
     direction = case.harmonic.direction if case.harmonic else "z"
     tip, gyro = f"tip_u{direction}", f"gyro_r{case.sensor.axis}"
     tip_static = float(model.read(tip, static_unit)) if tip in model.readouts else np.nan
+    accel = case.static.acceleration
     return StaticResult(
-        G_ACCEL,
-        static_unit * G_ACCEL,
+        accel,
+        static_unit * accel,
         abs(tip_static) * G_ACCEL,
         abs(float(model.read(gyro, static_unit))) * G_ACCEL,
     )

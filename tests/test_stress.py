@@ -268,3 +268,36 @@ def test_top_face_of_an_unstructured_mesh_is_binned_along_x():
     assert abs(x.size - 35e-3 / spacing) <= 2 and np.all(np.diff(x) > 0)
     mean = _row_mean(row_of, x.size, sigma_xx)
     assert np.allclose(mean, 2e6 * (1 - x / 35e-3), rtol=1e-9, atol=1.0)  # x rounded to 1 nm
+
+
+def test_the_static_load_case_is_run_at_static_acceleration(tmp_path):
+    """``static.acceleration`` sets the static load case: static.vtu and summary.json's
+    ``static_load`` hold the state at that acceleration (twice the 1 G one at 2 G, the
+    model being linear), while ``static_1g`` stays per 1 G."""
+    from conftest import SMALL_CASE
+
+    from fem.cli import main
+
+    case = tmp_path / "small.yaml"
+    case.write_text(SMALL_CASE.replace("output: {plots: true}", "output: {plots: false}"))
+    runs = {}
+    for accel in ("1 G", "2 G"):
+        out = tmp_path / accel.replace(" ", "")
+        assert main(["run", str(case), "--out", str(out), "--set", "output.render=false",
+                     "--set", f"static.acceleration={accel}"]) == 0  # fmt: skip
+        runs[accel] = (json.loads((out / "summary.json").read_text()),
+                       meshio.read(out / "static.vtu").point_data)  # fmt: skip
+    (one, vtu_one), (two, vtu_two) = runs["1 G"], runs["2 G"]
+    assert two["static_load"]["acceleration_g"] == pytest.approx(2.0)
+    for key in ("tip_deflection_mm", "gyro_rotation_deg", "max_von_mises_mpa",
+                "max_bending_stress_mpa"):  # fmt: skip
+        assert two["static_load"][key] == pytest.approx(2 * one["static_load"][key], rel=1e-9)
+        assert one["static_load"][key] == pytest.approx(one["static_1g"][key], rel=1e-12)
+    for key in ("tip_deflection_mm", "gyro_rotation_rad", "max_von_mises_mpa"):
+        assert two["static_1g"][key] == pytest.approx(one["static_1g"][key], rel=1e-9)
+    for field in ("displacement", "stress", "von_mises"):
+        assert np.allclose(vtu_two[field], 2 * vtu_one[field], rtol=1e-9,
+                           atol=1e-12 * np.abs(vtu_one[field]).max())  # fmt: skip
+    assert two["static_load"]["max_von_mises_mpa"] == pytest.approx(
+        vtu_two["von_mises"].max() * 1e-6, rel=1e-12
+    )

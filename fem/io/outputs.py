@@ -70,13 +70,31 @@ def summary(analysis: Analysis, case_sha256: str) -> dict:
         "design": design_summary(analysis),
         "checks": [c.as_dict() for c in checks(analysis)],
     }
+    static = analysis.static
+    load_g = static.accel / G_ACCEL
+    # the static load case at static.acceleration; the 1 G numbers above and below are
+    # its response scaled (the model is linear)
+    out["static_load"] = {
+        "acceleration_g": load_g,
+        "tip_deflection_mm": static.tip_deflection * load_g * 1e3,
+        "gyro_rotation_deg": static.gyro_rotation * load_g * RAD_TO_DEG,
+    }
     stresses = analysis.stresses
     if stresses is not None:
+        at_load = stresses.static
+        location_mm = [v * 1e3 for v in at_load.location_m]
         out["static_1g"].update(
             {
-                "max_von_mises_mpa": stresses.static.max_von_mises_pa * 1e-6,
-                "max_von_mises_location_mm": [v * 1e3 for v in stresses.static.location_m],
-                "max_bending_stress_mpa": stresses.static.max_bending_stress_pa * 1e-6,
+                "max_von_mises_mpa": at_load.max_von_mises_pa / load_g * 1e-6,
+                "max_von_mises_location_mm": location_mm,
+                "max_bending_stress_mpa": at_load.max_bending_stress_pa / load_g * 1e-6,
+            }
+        )
+        out["static_load"].update(
+            {
+                "max_von_mises_mpa": at_load.max_von_mises_pa * 1e-6,
+                "max_von_mises_location_mm": location_mm,
+                "max_bending_stress_mpa": at_load.max_bending_stress_pa * 1e-6,
             }
         )
     paper = reference_of(case)
