@@ -277,15 +277,33 @@ def ab(without, with_, rounds: int = 2) -> tuple[float, float]:
     return min(a), min(b)
 
 
+def _one_base(n: int, mesh_size: str) -> list:
+    """The first ``n`` designs of cases/sweep-1000.yaml that share the first design's
+    clamping base (its lengths and masses: 40 designs)."""
+    from fem.solve.substructure import base_key
+    from fem.study import load_study, tasks_of
+    from fem.study.placeholders import case_with
+
+    sweep = load_study(REPO / "cases" / "sweep-1000.yaml")
+    first = None
+    same_base = []
+    for t in tasks_of(sweep):
+        c = case_with(sweep.base_raw, list(t.overrides) + [f"mesh.size={mesh_size}"])
+        first = first or base_key(c)
+        if base_key(c) == first:
+            same_base.append(c)
+        if len(same_base) == n:
+            break
+    return same_base
+
+
 def _base_rows(cases, args, ab, lean_on) -> dict:
     """The condensed base (fem.solve.substructure) against K factored whole, per hex20
     design: Table 1 in file order (a new base every design: each is condensed when seen
     again), the same designs grouped by ``base_key`` (what a runner should do), and
     designs of sweep-1000 that share one base."""
     from fem.solve.substructure import base_key
-    from fem.study import load_study, tasks_of
     from fem.study.lean import WARM
-    from fem.study.placeholders import case_with
 
     out = {}
     grouped = sorted(cases, key=base_key)
@@ -295,16 +313,7 @@ def _base_rows(cases, args, ab, lean_on) -> dict:
         print(_row(f"base condensed: table1 {name}", plain, condensed,
                    f"({len(cs)} designs, {stats})"), flush=True)  # fmt: skip
         out[f"base_{name.split()[0]}_s"] = (plain, condensed)
-    sweep = load_study(REPO / "cases" / "sweep-1000.yaml")
-    first = None
-    same_base = []
-    for t in tasks_of(sweep):
-        c = case_with(sweep.base_raw, list(t.overrides) + [f"mesh.size={args.mesh_size}"])
-        first = first or base_key(c)
-        if base_key(c) == first:
-            same_base.append(c)
-        if len(same_base) == args.base_designs:
-            break
+    same_base = _one_base(args.base_designs, args.mesh_size)
     plain, condensed = ab(lean_on(same_base, condense_base=False), lean_on(same_base))
     mb = WARM.bases.nbytes / 2**20 / max(len(WARM.bases.bases), 1)
     print(_row("base condensed: sweep-1000 designs of one base", plain, condensed,
@@ -336,7 +345,9 @@ def main(argv=None) -> int:
         "DIR): its `jerkfem study cases/table1.yaml` runs side by side",
     )  # fmt: skip
     ap.add_argument("--rounds", type=int, default=5, help="alternating runs with --before")
-    ap.add_argument("--parts", default="1234", help="which parts to run (default 1234)")
+    ap.add_argument("--parts", default="12345", help="which parts to run (default 12345)")
+    ap.add_argument("--sweep-designs", type=int, default=40,
+                    help="sweep-1000 designs of one base in part 5")  # fmt: skip
     args = ap.parse_args(argv)
     from dask.distributed import Client
 
@@ -414,6 +425,34 @@ def main(argv=None) -> int:
             results["jerkfem_ccx_subset_s"] = mine
         else:
             print("ccx not found (apt install calculix-ccx): no CalculiX rows")
+
+    if "5" in args.parts:
+        # 5. a designer's large study: the designs of cases/sweep-1000.yaml that share one
+        # clamping base (its 10 lengths x 4 masses), as one worker runs them in a row (the
+        # base condensed once, the symbolic factorization reused across masses; the
+        # condensing included), against CalculiX on designs spread over them
+        same_base = _one_base(args.sweep_designs, args.mesh_size)
+        _lean(cases[0])  # kernels warm, on a design of another base
+        WARM.factors.clear()
+        WARM.bases.clear()
+        lean_s = _per_design(_lean, same_base)
+        built, hits = WARM.bases.builds, WARM.bases.hits
+        print(f"\nper hex20 design of one base of sweep-1000 ({len(same_base)} designs in a row, "
+              f"{built} base condensed, {hits} reused), warm, one process: {lean_s:.3f} s",
+              flush=True)  # fmt: skip
+        results.update(sweep_designs=len(same_base), sweep_lean_s=lean_s)
+        if shutil.which("ccx"):
+            step = max(len(same_base) // max(args.ccx_designs, 1), 1)
+            picks = range(0, len(same_base), step)[: args.ccx_designs]
+            sub = [same_base[i] for i in picks]
+            runs = [_ccx(c, "freq1") for c in sub]
+            ok = [(r, c) for r, c in zip(runs, sub, strict=True) if "wall_s" in r]
+            ccx_s = sum(r["wall_s"] for r, _ in ok) / max(len(ok), 1)
+            worst = max(abs(r["f1_hz"] / _lean(c)["modal.frequencies_hz[0]"] - 1) for r, c in ok)
+            print(f"CalculiX *FREQ1 per design ({len(ok)} of them, 1 thread): {ccx_s:.3f} s "
+                  f"against jerkfem {lean_s:.3f} s: {ccx_s / lean_s:.1f}x; f1 agrees to "
+                  f"{worst:.1e}", flush=True)  # fmt: skip
+            results["sweep_ccx_freq1_s"] = ccx_s
 
     if "3" in args.parts:
         # 3. one row per optimisation: seconds per hex20 design without / with it, measured

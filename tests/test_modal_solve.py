@@ -65,6 +65,26 @@ def test_block_lanczos_stops_as_soon_as_arpacks_test_holds(square_bar):
     assert len(calls) * modal.LANCZOS_BLOCK == sum(calls) < 2 * 20
 
 
+def test_block_lanczos_modes_come_from_the_steps_own_backward_halves(square_bar):
+    """Every backward half the solve calls is a step's block of LANCZOS_BLOCK columns:
+    the modes are U s from the halves kept (no solve of n_modes right-hand sides at the
+    end, whose PARDISO work space cost 4.7 s to fault in at 0.5 mm)."""
+    K, M = square_bar
+    lu, _ = factor_shifted(K, M)
+    lower, upper = lu.cholesky_halves
+    widths = []
+
+    def counted_upper(y):
+        widths.append(1 if y.ndim == 1 else y.shape[1])
+        return upper(y)
+
+    vals, vecs = modal._block_shift_invert(M, 0.0, 6, (lower, counted_upper), 1e-12, 40)
+    assert set(widths) == {modal.LANCZOS_BLOCK}
+    # and they are the eigenvectors: K phi = lambda M phi to round-off
+    residual = K @ vecs - (M @ vecs) * vals
+    assert np.linalg.norm(residual, axis=0).max() < 1e-8 * np.linalg.norm(K @ vecs, axis=0).min()
+
+
 def test_a_basis_too_small_falls_back_to_arpack(square_bar, monkeypatch):
     K, M = square_bar
     lu, sigma = factor_shifted(K, M)

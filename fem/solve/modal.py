@@ -191,12 +191,18 @@ def _block_shift_invert(
     n, b = M.shape[0], LANCZOS_BLOCK
     max_dim = min(max_dim, n - b)
     V = np.empty((n, max_dim + b), order="F")
+    # U = P^T L^-T V, the backward halves of the steps' own solves, kept: the modes are
+    # then U s (the half is linear), with no solve of n_modes right-hand sides at the end
+    # (that one took 4.7 s the first time at 0.5 mm, 4.2 s of it the system faulting in
+    # 618 MB of PARDISO work space for six columns; 0.19 s once warm)
+    U = np.empty((n, max_dim + b), order="F")
     V[:, :b] = np.linalg.qr(np.random.default_rng(0).standard_normal((n, b)))[0]
     T = np.zeros((max_dim + b, max_dim + b))
     m = 0  # vectors before the current block
     while True:
         end = m + b
-        W = lower(M @ upper(V[:, m:end]))
+        U[:, m:end] = upper(V[:, m:end])
+        W = lower(M @ U[:, m:end])
         basis = V[:, :end]
         for _ in range(2):
             h = basis.T @ W
@@ -209,7 +215,7 @@ def _block_shift_invert(
         if end >= n_modes:
             residual = np.linalg.norm(B @ S[m:end], axis=0)
             if np.all(residual <= tol * np.abs(theta)):
-                return sigma + 1.0 / theta, upper(basis @ S)
+                return sigma + 1.0 / theta, U[:, :end] @ S
         scale = max(float(np.abs(theta[0])), np.finfo(float).tiny)
         if end + b > max_dim or np.min(np.abs(np.diag(B))) <= 1e-10 * scale:
             return None
