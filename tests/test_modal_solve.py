@@ -46,18 +46,23 @@ def test_block_lanczos_finds_both_modes_of_each_pair_as_lapack(square_bar):
     assert np.abs(gram - np.eye(6)).max() < 1e-10  # M-orthonormal, also within each pair
 
 
+def _counted(half, widths: list[int]):
+    """``half`` that records the number of right-hand sides of each call in ``widths``."""
+
+    def counted(b):
+        widths.append(1 if b.ndim == 1 else b.shape[1])
+        return half(b)
+
+    return counted
+
+
 def test_block_lanczos_stops_as_soon_as_arpacks_test_holds(square_bar):
     """Fewer solves than ARPACK's 21 for six modes, the same frequencies."""
     K, M = square_bar
     lu, sigma = factor_shifted(K, M)
     lower, upper = lu.cholesky_halves
-    calls = []
-
-    def counted_lower(b):
-        calls.append(1 if b.ndim == 1 else b.shape[1])
-        return lower(b)
-
-    block = modal._block_shift_invert(M, 0.0, 6, (counted_lower, upper), 1e-12, 40)
+    calls: list[int] = []
+    block = modal._block_shift_invert(M, 0.0, 6, (_counted(lower, calls), upper), 1e-12, 40)
     arpack = modal._symmetric_shift_invert(M, 0.0, 6, (lower, upper), 1e-12, 20)
     assert block is not None
     assert block[0] == pytest.approx(np.sort(arpack[0]), rel=1e-12)
@@ -72,13 +77,8 @@ def test_block_lanczos_modes_come_from_the_steps_own_backward_halves(square_bar)
     K, M = square_bar
     lu, _ = factor_shifted(K, M)
     lower, upper = lu.cholesky_halves
-    widths = []
-
-    def counted_upper(y):
-        widths.append(1 if y.ndim == 1 else y.shape[1])
-        return upper(y)
-
-    vals, vecs = modal._block_shift_invert(M, 0.0, 6, (lower, counted_upper), 1e-12, 40)
+    widths: list[int] = []
+    vals, vecs = modal._block_shift_invert(M, 0.0, 6, (lower, _counted(upper, widths)), 1e-12, 40)
     assert set(widths) == {modal.LANCZOS_BLOCK}
     # and they are the eigenvectors: K phi = lambda M phi to round-off
     residual = K @ vecs - (M @ vecs) * vals
