@@ -10,6 +10,7 @@ while the program is still importing, a signal ends it at once (nothing is writt
 import os
 import signal
 import sys
+import threading
 
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
@@ -97,19 +98,45 @@ def _raise_interrupt(signum, frame):
     raise Interrupted()
 
 
+_HANDLERS = {signal.SIGINT: _raise_interrupt, signal.SIGTERM: _raise_terminated}
+
+
+def _raise_lost_signal(unraisable) -> None:
+    """``sys.unraisablehook`` while a command runs: a handler's Interrupted or Terminated
+    that Python could not propagate (raised in a gc callback or a ``__del__``, whose
+    exceptions are "ignored": Dask's GC diagnosis, measured in a study that then ran to
+    its end ignoring SIGTERM) is sent again 10 ms later by a timer thread, so that it
+    arrives after this hook, where the main thread can raise it (one that lands in such
+    a place again comes back here); any other is the previous hook's."""
+    if isinstance(unraisable.exc_value, (Interrupted, Terminated)) and _received:
+        signum = _received.pop()
+        signal.signal(signum, _HANDLERS[signum])
+        resend = threading.Timer(0.01, os.kill, (os.getpid(), signum))
+        resend.daemon = True
+        resend.start()
+        return
+    _previous_unraisablehook(unraisable)
+
+
+_previous_unraisablehook = sys.unraisablehook
+
+
 def _install_handlers() -> dict | None:
+    global _previous_unraisablehook
     try:
-        return {
-            signal.SIGINT: signal.signal(signal.SIGINT, _raise_interrupt),
-            signal.SIGTERM: signal.signal(signal.SIGTERM, _raise_terminated),
-        }
+        previous = {signum: signal.signal(signum, h) for signum, h in _HANDLERS.items()}
     except ValueError:  # not the main thread: leave the signals alone
         return None
+    _previous_unraisablehook, sys.unraisablehook = sys.unraisablehook, _raise_lost_signal
+    return previous
 
 
 def _restore_handlers(previous: dict | None) -> None:
-    for signum, handler in (previous or {}).items():
+    if previous is None:
+        return
+    for signum, handler in previous.items():
         signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
+    sys.unraisablehook = _previous_unraisablehook
 
 
 def main(argv: list[str] | None = None) -> int:

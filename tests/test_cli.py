@@ -208,3 +208,33 @@ def test_the_program_turns_numpys_huge_page_advice_off_unless_the_user_set_it(us
     out = subprocess.run([sys.executable, "-c", HUGEPAGE_PROBE], env=env, check=True,
                          capture_output=True, text=True).stdout  # fmt: skip
     assert out.split() == expected.split()
+
+
+_SWALLOWED = """
+import signal
+from fem import cli
+from fem.errors import Terminated
+cli._install_handlers()
+class Swallowing:
+    def __del__(self):
+        signal.raise_signal(signal.SIGTERM)
+        for _ in range(100):  # the handler runs here, where its exception is "ignored"
+            pass
+try:
+    Swallowing()
+    for _ in range(10**7):
+        pass
+    print("ran on")
+except Terminated:
+    print("terminated")
+"""
+
+
+def test_a_signal_whose_exception_python_swallows_is_raised_again():
+    """A SIGTERM handled inside a ``__del__`` or a gc callback raises Terminated where
+    Python ignores exceptions (a study ran to its end ignoring SIGTERM that way, in
+    Dask's gc callback); it is sent again and ends the command."""
+    done = subprocess.run([sys.executable, "-c", _SWALLOWED], capture_output=True, text=True,
+                          timeout=60)  # fmt: skip
+    assert done.stdout.strip() == "terminated", done.stdout + done.stderr
+    assert "Exception ignored" not in done.stderr, done.stderr
