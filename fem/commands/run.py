@@ -44,8 +44,11 @@ def run(args) -> int:
     # the destination is checked (and the staging directory made) before any work; the
     # renderer worker imports pyvista and opens its OpenGL context, the figure worker
     # imports matplotlib, while we solve; leaving the blocks (an error, Ctrl-C, SIGTERM)
-    # ends the workers and removes the staging
-    with staged_directory(out, "run") as stage, contextlib.ExitStack() as stack:
+    # ends the workers and removes the staging. On success the workers end only after
+    # the staging has replaced the destination: until then a worker removes the staging
+    # if this process is killed (SIGKILL), which one that had ended already could not
+    after_exchange = contextlib.ExitStack()
+    with after_exchange, staged_directory(out, "run") as stage, contextlib.ExitStack() as stack:
         echo(f"jerkfem {__version__}: {case.name} ({case.mesh.element}) -> {out}/")
         renderings = stack.enter_context(
             ModeRenderings.start(case, echo, cleanup=stage) or contextlib.nullcontext()
@@ -63,6 +66,7 @@ def run(args) -> int:
                 analysis, stage, sha, echo=echo, renderings=renderings, timings=stages,
                 figures=figures,
             )  # fmt: skip
+        after_exchange.enter_context(stack.pop_all())
     from fem.io.report import terminal_summary
 
     print(terminal_summary(analysis))
